@@ -1,0 +1,324 @@
+"""The packaged sequence: one zarr v3 store per (object, sequence). docs/sequence_format.md is the
+user-facing description; this module is its only implementation.
+
+Arrays (N frames, H x W colour image; depth is registered to the colour camera):
+
+=============  =======  ===============  ==========================================================
+name           dtype    shape            meaning
+=============  =======  ===============  ==========================================================
+rgb            uint8    (N, H, W, 3)     colour, RGB order
+depth          uint16   (N, H, W)        z-depth in the colour camera, millimetres, 0 = missing
+poses          float64  (N, 4, 4)        ``T_obj_to_cam``: object (mesh) frame -> colour camera,
+                                         metres, OpenCV camera frame
+valid          bool     (N,)             ground truth available for the frame (markers tracked)
+timestamps     float64  (N,)             seconds on the Kinect clock, strictly increasing
+<extra>        any      (N, ...)         optional per-frame arrays (e.g. ``depth_corrected_mask``)
+=============  =======  ===============  ==========================================================
+
+Image arrays use one frame per chunk, grouped into shards of ``frames_per_shard`` frames (one file
+each), compressed with Blosc/zstd. Group attributes: ``format``, ``format_version``, ``object``,
+``sequence``, ``scenario``, ``params``, ``fps``, ``n_frames``, ``frames_per_shard``,
+``intrinsics`` (:class:`sixdof.camera.Intrinsics` as a dict), ``depth_unit`` = ``"mm"``,
+``pose_convention``, ``provenance`` and ``complete``.
+
+Writes go to a temporary sibling folder that is renamed into place when complete, so a store under
+its final name is always whole.
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from . import atomic
+from .camera import Intrinsics, depth_mm_to_m
+from .geometry import is_pose
+
+FORMAT_NAME = "sixdof-sequence"
+FORMAT_VERSION = 1
+POSE_CONVENTION = "T_obj_to_cam: object mesh frame to colour camera, metres, OpenCV camera frame (x right, y down, z forward)"
+IMAGE_ARRAYS = ("rgb", "depth")
+REQUIRED_ARRAYS = {
+    "rgb": np.uint8,
+    "depth": np.uint16,
+    "poses": np.float64,
+    "valid": np.bool_,
+    "timestamps": np.float64,
+}
+
+
+class SequenceFormatError(ValueError):
+    """A store that is not a valid sequence; the message names the store and what is wrong."""
+
+
+def _compressor():
+    import zarr
+
+    return zarr.codecs.BloscCodec(cname="zstd", clevel=3, shuffle="shuffle")
+
+
+class SequenceWriter:
+    """Stream frames into a new sequence store; whole shards are written at once.
+
+    >>> with SequenceWriter(path, n_frames, intrinsics, attrs) as w:   # doctest: +SKIP
+    ...     for f in frames:
+    ...         w.append(rgb, depth_mm, pose, valid, t_s)
+    """
+
+    def __init__(self, path, n_frames: int, intrinsics: Intrinsics, attrs: dict | None = None,
+                 frames_per_shard: int = 16, extra: dict | None = None):
+        import zarr
+
+        if n_frames < 1:
+            raise ValueError(f"{path}: a sequence needs at least one frame")
+        self.path = Path(path)
+        self.n = int(n_frames)
+        self.intr = intrinsics
+        self.fps = int(frames_per_shard)
+        self.attrs = dict(attrs or {})
+        self.extra_spec = {k: (np.dtype(dt), tuple(shape)) for k, (dt, shape) in (extra or {}).items()}
+        clash = set(self.extra_spec) & set(REQUIRED_ARRAYS)
+        if clash:
+            raise ValueError(f"extra arrays may not reuse the names {sorted(clash)}")
+        self._ctx = atomic.atomic_path(self.path)
+        self.tmp = self._ctx.__enter__()
+        self._done = False
+        H, W = intrinsics.height, intrinsics.width
+        self.group = zarr.open_group(str(self.tmp), mode="w", zarr_format=3)
+        frame_shapes = {"rgb": ((H, W, 3), np.uint8), "depth": ((H, W), np.uint16)}
+        frame_shapes.update({k: (shape, dt) for k, (dt, shape) in self.extra_spec.items()})
+        self.arrays = {}
+        for name, (shape, dt) in frame_shapes.items():
+            self.arrays[name] = self.group.create_array(
+                name, shape=(self.n,) + shape, dtype=dt, chunks=(1,) + shape,
+                shards=(min(self.fps, self.n),) + shape, compressors=_compressor(), fill_value=0,
+                config={"write_empty_chunks": True},
+            )
+        self._buf = {name: [] for name in self.arrays}
+        self._poses, self._valid, self._times = [], [], []
+        self.count = 0
+        self._flushed = 0
+
+    def append(self, rgb, depth_mm, pose, valid: bool, timestamp_s: float, **extra) -> None:
+        if self.count >= self.n:
+            raise ValueError(f"{self.path}: more than the declared {self.n} frames")
+        H, W = self.intr.height, self.intr.width
+        rgb = np.asarray(rgb)
+        depth_mm = np.asarray(depth_mm)
+        if rgb.dtype != np.uint8 or rgb.shape != (H, W, 3):
+            raise ValueError(f"{self.path}: frame {self.count}: rgb must be uint8 {(H, W, 3)}, got {rgb.dtype} {rgb.shape}")
+        if depth_mm.dtype != np.uint16 or depth_mm.shape != (H, W):
+            raise ValueError(f"{self.path}: frame {self.count}: depth must be uint16 millimetres {(H, W)}, "
+                             f"got {depth_mm.dtype} {depth_mm.shape}")
+        pose = np.asarray(pose, dtype=np.float64)
+        if pose.shape != (4, 4):
+            raise ValueError(f"{self.path}: frame {self.count}: pose must be 4x4, got {pose.shape}")
+        if set(extra) != set(self.extra_spec):
+            raise ValueError(f"{self.path}: frame {self.count}: extra arrays {sorted(extra)} != declared {sorted(self.extra_spec)}")
+        self._buf["rgb"].append(rgb)
+        self._buf["depth"].append(depth_mm)
+        for k, v in extra.items():
+            dt, shape = self.extra_spec[k]
+            v = np.asarray(v)
+            if v.shape != shape:
+                raise ValueError(f"{self.path}: frame {self.count}: {k} must have shape {shape}, got {v.shape}")
+            self._buf[k].append(v.astype(dt))
+        self._poses.append(pose)
+        self._valid.append(bool(valid))
+        self._times.append(float(timestamp_s))
+        self.count += 1
+        if len(self._buf["rgb"]) == self.fps:
+            self._flush()
+
+    def _flush(self) -> None:
+        k = len(self._buf["rgb"])
+        if not k:
+            return
+        sl = slice(self._flushed, self._flushed + k)
+        for name, arr in self.arrays.items():
+            arr[sl] = np.stack(self._buf[name])
+            self._buf[name] = []
+        self._flushed += k
+
+    def close(self) -> Path:
+        if self._done:
+            return self.path
+        if self.count != self.n:
+            self.abort()
+            raise ValueError(f"{self.path}: {self.count} frames appended, {self.n} declared")
+        self._flush()
+        poses = np.stack(self._poses)
+        valid = np.array(self._valid, dtype=bool)
+        times = np.array(self._times, dtype=np.float64)
+        if valid.any() and not is_pose(poses[valid]):
+            self.abort()
+            raise ValueError(f"{self.path}: a pose flagged valid is not a rigid transform")
+        if self.n > 1 and np.any(np.diff(times) <= 0):
+            self.abort()
+            raise ValueError(f"{self.path}: timestamps are not strictly increasing")
+        small = {"poses": poses, "valid": valid, "timestamps": times}
+        for name, data in small.items():
+            a = self.group.create_array(name, shape=data.shape, dtype=data.dtype, chunks=data.shape,
+                                        compressors=_compressor(), fill_value=0)
+            a[...] = data
+        attrs = {
+            "format": FORMAT_NAME, "format_version": FORMAT_VERSION,
+            "object": "", "sequence": "", "scenario": "", "params": {}, "fps": 30.0,
+            **self.attrs,
+            "n_frames": self.n, "frames_per_shard": self.fps,
+            "intrinsics": self.intr.to_dict(), "depth_unit": "mm", "pose_convention": POSE_CONVENTION,
+            "extra_arrays": sorted(self.extra_spec),
+            "complete": True,
+        }
+        self.group.attrs.update(json.loads(json.dumps(attrs)))
+        self._done = True
+        self._ctx.__exit__(None, None, None)
+        return self.path
+
+    def abort(self) -> None:
+        if not self._done:
+            self._done = True
+            self._ctx.__exit__(RuntimeError, RuntimeError("aborted"), None)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+        return False
+
+
+def write_sequence(path, rgb, depth_mm, poses, valid, timestamps_s, intrinsics: Intrinsics,
+                   attrs: dict | None = None, extra: dict | None = None, frames_per_shard: int = 16) -> Path:
+    """Write a whole sequence held in memory. ``extra`` maps names to (N, ...) arrays."""
+    n = len(rgb)
+    poses = np.asarray(poses, dtype=np.float64)
+    if poses.shape != (n, 4, 4):
+        raise ValueError(f"{path}: poses must have shape ({n}, 4, 4), got {poses.shape}")
+    extra = extra or {}
+    spec = {k: (np.asarray(v).dtype, np.asarray(v).shape[1:]) for k, v in extra.items()}
+    with SequenceWriter(path, n, intrinsics, attrs, frames_per_shard, spec) as w:
+        for i in range(n):
+            w.append(rgb[i], depth_mm[i], poses[i], valid[i], timestamps_s[i],
+                     **{k: np.asarray(v)[i] for k, v in extra.items()})
+    return Path(path)
+
+
+class Sequence:
+    """A validated, read-only sequence store (see :func:`open_sequence`)."""
+
+    def __init__(self, path: Path, group):
+        self.path = path
+        self.group = group
+        self.attrs = dict(group.attrs)
+        self.intrinsics = Intrinsics.from_dict(self.attrs["intrinsics"])
+        self.poses = np.asarray(group["poses"][...])
+        self.valid = np.asarray(group["valid"][...])
+        self.timestamps = np.asarray(group["timestamps"][...])
+
+    def __len__(self) -> int:
+        return int(self.attrs["n_frames"])
+
+    @property
+    def object(self) -> str:
+        return self.attrs.get("object", "")
+
+    @property
+    def name(self) -> str:
+        return self.attrs.get("sequence", "")
+
+    def _read(self, name: str, index):
+        try:
+            return np.asarray(self.group[name][index])
+        except Exception as exc:
+            raise SequenceFormatError(f"{self.path}: cannot read {name}[{index}] "
+                                      f"({type(exc).__name__}: {exc}); the store is damaged") from None
+
+    def rgb(self, i) -> np.ndarray:
+        return self._read("rgb", i)
+
+    def depth_mm(self, i) -> np.ndarray:
+        return self._read("depth", i)
+
+    def depth_m(self, i) -> np.ndarray:
+        return depth_mm_to_m(self.depth_mm(i))
+
+    def extra(self, name: str, i) -> np.ndarray:
+        if name not in self.attrs.get("extra_arrays", []):
+            raise KeyError(f"{self.path}: no extra array {name!r}")
+        return self._read(name, i)
+
+    def frame(self, i: int) -> dict:
+        return {"rgb": self.rgb(i), "depth_mm": self.depth_mm(i), "pose": self.poses[i],
+                "valid": bool(self.valid[i]), "timestamp_s": float(self.timestamps[i])}
+
+    def __iter__(self):
+        for i in range(len(self)):
+            yield self.frame(i)
+
+
+def _count_shard_files(array_dir: Path) -> int:
+    return sum(len(files) for _, _, files in os.walk(array_dir / "c"))
+
+
+def open_sequence(path) -> Sequence:
+    """Open and validate a sequence store; raises :class:`SequenceFormatError` naming the problem."""
+    import zarr
+
+    path = Path(path)
+    if not path.exists():
+        raise SequenceFormatError(f"{path}: no such sequence store")
+    if not path.is_dir() or not (path / "zarr.json").is_file():
+        raise SequenceFormatError(f"{path}: not a zarr v3 store (no zarr.json)")
+    try:
+        group = zarr.open_group(str(path), mode="r", zarr_format=3)
+        attrs = dict(group.attrs)
+    except Exception as exc:
+        raise SequenceFormatError(f"{path}: unreadable zarr metadata ({type(exc).__name__}: {exc})") from None
+    if attrs.get("format") != FORMAT_NAME:
+        raise SequenceFormatError(f"{path}: foreign store: attribute 'format' is {attrs.get('format')!r}, "
+                                  f"expected {FORMAT_NAME!r}")
+    version = attrs.get("format_version")
+    if not isinstance(version, int) or version > FORMAT_VERSION or version < 1:
+        raise SequenceFormatError(f"{path}: format_version {version!r} not supported (this code reads <= {FORMAT_VERSION})")
+    if attrs.get("complete") is not True:
+        raise SequenceFormatError(f"{path}: store is incomplete (its writer did not finish)")
+    n = attrs.get("n_frames")
+    for key in ("intrinsics", "n_frames", "frames_per_shard"):
+        if key not in attrs:
+            raise SequenceFormatError(f"{path}: missing attribute {key!r}")
+    try:
+        intr = Intrinsics.from_dict(attrs["intrinsics"])
+    except (ValueError, TypeError) as exc:
+        raise SequenceFormatError(f"{path}: bad intrinsics attribute ({exc})") from None
+    expected_shape = {"rgb": (n, intr.height, intr.width, 3), "depth": (n, intr.height, intr.width),
+                      "poses": (n, 4, 4), "valid": (n,), "timestamps": (n,)}
+    names = set(group.array_keys())
+    for name, dtype in REQUIRED_ARRAYS.items():
+        if name not in names:
+            raise SequenceFormatError(f"{path}: missing array {name!r}")
+        arr = group[name]
+        if arr.dtype != np.dtype(dtype):
+            raise SequenceFormatError(f"{path}: array {name!r} has dtype {arr.dtype}, expected {np.dtype(dtype)}")
+        if tuple(arr.shape) != expected_shape[name]:
+            raise SequenceFormatError(f"{path}: array {name!r} has shape {tuple(arr.shape)}, expected {expected_shape[name]}")
+    for name in list(IMAGE_ARRAYS) + list(attrs.get("extra_arrays", [])):
+        if name not in names:
+            raise SequenceFormatError(f"{path}: missing array {name!r}")
+        if group[name].shape[0] != n:
+            raise SequenceFormatError(f"{path}: array {name!r} has {group[name].shape[0]} frames, expected {n}")
+        want = -(-n // min(int(attrs["frames_per_shard"]), n))
+        have = _count_shard_files(path / name)
+        if have != want:
+            raise SequenceFormatError(f"{path}: array {name!r} is truncated: {have} of {want} shard files present")
+    seq = Sequence(path, group)
+    if seq.valid.any() and not is_pose(seq.poses[seq.valid]):
+        raise SequenceFormatError(f"{path}: a pose flagged valid is not a rigid transform")
+    if n > 1 and np.any(np.diff(seq.timestamps) <= 0):
+        raise SequenceFormatError(f"{path}: timestamps are not strictly increasing")
+    return seq

@@ -1,0 +1,42 @@
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)
+
+
+@pytest.fixture(scope="session")
+def data_dir():
+    return ROOT / "data"
+
+
+def run_snakemake(args, cwd=ROOT, check=True, timeout=1800):
+    """Run the project's snakemake with ``args``; returns the CompletedProcess."""
+    proc = subprocess.run([SNAKEMAKE, *args], cwd=cwd, capture_output=True, text=True, timeout=timeout)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed ({proc.returncode}):\n"
+                             f"{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}")
+    return proc
+
+
+@pytest.fixture
+def workdir(tmp_path):
+    """A copy of the workflow (not its results) in a temporary folder, to run the DAG in."""
+    dst = tmp_path / "wf"
+    dst.mkdir()
+    for name in ("Snakefile", "rules", "workflow_scripts", "schemas", "config", "config.yaml", "envs"):
+        src = ROOT / name
+        (shutil.copytree if src.is_dir() else shutil.copy2)(src, dst / name)
+    os.symlink(ROOT / "data", dst / "data")
+    return dst

@@ -1,0 +1,99 @@
+import cv2
+import numpy as np
+import pytest
+import trimesh
+
+from sixdof import geometry as g
+from sixdof import meshes
+from sixdof.camera import Intrinsics, normalized_rays
+from sixdof.render import Light, get_renderer
+
+
+@pytest.fixture(scope="module")
+def renderer(data_dir):
+    r = get_renderer()
+    if not r.has_mesh("dragon"):
+        r.add_mesh("dragon", meshes.load_mesh(data_dir / "objects/dragon/model.ply"))
+    return r
+
+
+def ray_cast_depth(mesh, T_obj_to_cam, intr):
+    """Independent z-depth: trimesh ray casting through every pixel centre (OpenCV convention),
+    keeping the nearest hit on a camera-facing triangle (what back-face culling draws)."""
+    rays = normalized_rays(intr).reshape(-1, 2)
+    dirs_cam = np.column_stack([rays, np.ones(len(rays))])
+    T_cam_to_obj = g.inverse(T_obj_to_cam)
+    origins = np.repeat(T_cam_to_obj[:3, 3][None], len(dirs_cam), axis=0)
+    dirs = dirs_cam @ T_cam_to_obj[:3, :3].T
+    loc, idx, tri = mesh.ray.intersects_location(origins, dirs, multiple_hits=True)
+    front = np.einsum("ij,ij->i", mesh.face_normals[tri], dirs[idx]) < 0
+    z_hit = g.transform_points(T_obj_to_cam, loc[front])[:, 2]
+    z = np.full(len(dirs), np.inf)
+    np.minimum.at(z, idx[front], z_hit)
+    z[~np.isfinite(z)] = 0.0
+    return z.reshape(intr.shape)
+
+
+def test_depth_matches_ray_casting(renderer, data_dir):
+    # geometry only, decimated, so that trimesh's (slow, pure numpy) ray casting stays quick
+    src = meshes.load_mesh(data_dir / "objects/dragon/model.ply")
+    mesh = meshes.decimate(trimesh.Trimesh(src.vertices, src.faces, process=False), 4000)
+    renderer.add_mesh("dragon_geometry", mesh)
+    intr = Intrinsics(300, 310, 79.5, 61.2, 160, 120)
+    T = g.pose_from_euler([0.4, 0.8, 0.2], [0.01, -0.02, 0.5])
+    res = renderer.render([("dragon_geometry", T)], intr)
+    ref = ray_cast_depth(mesh, T, intr)
+    both = (ref > 0) & (res.depth > 0)
+    err = np.abs(ref - res.depth)[both]
+    assert both.sum() > 2000
+    assert np.median(err) < 5e-5          # metres: the same surface at the same pixel centres
+    assert np.percentile(err, 95) < 1e-3  # under 1 mm (a half-pixel offset gives ~1.3 mm here)
+    assert ((ref > 0) != (res.depth > 0)).mean() < 0.002
+    assert np.array_equal(res.mask > 0, res.depth > 0)
+
+
+def test_depth_is_metric_z():
+    r = get_renderer()
+    r.add_mesh("box_test", trimesh.creation.box((0.2, 0.2, 0.2)))
+    intr = Intrinsics(200, 200, 63.5, 63.5, 128, 128)
+    res = r.render([("box_test", g.make_pose(t_m=[0.0, 0.0, 0.8]))], intr)
+    assert np.isclose(res.depth[64, 64], 0.7, atol=1e-5)  # front face at z = 0.8 - 0.1 m
+    assert res.depth[0, 0] == 0 and res.mask[0, 0] == 0
+    assert res.depth.dtype == np.float32 and res.rgb.dtype == np.uint8
+
+
+def test_crop_equals_window_of_full_render(renderer):
+    intr = Intrinsics(400, 400, 99.5, 99.5, 200, 200)
+    T = g.pose_from_euler([1.0, 0.2, -0.3], [0.0, 0.0, 0.6])
+    full = renderer.render([("dragon", T)], intr, rgb=False)
+    crop = renderer.render_crop([("dragon", T)], intr, (50, 60, 80), 80, rgb=False)
+    assert crop.depth.shape == (80, 80) and crop.rgb is None
+    assert np.abs(crop.depth - full.depth[60:140, 50:130]).max() < 1e-5
+
+
+def test_two_objects_mask_and_occlusion():
+    r = get_renderer()
+    r.add_mesh("front", trimesh.creation.box((0.1, 0.1, 0.02)))
+    r.add_mesh("back", trimesh.creation.box((0.3, 0.3, 0.02)))
+    intr = Intrinsics(200, 200, 63.5, 63.5, 128, 128)
+    res = r.render([("back", g.make_pose(t_m=[0, 0, 1.0])), ("front", g.make_pose(t_m=[0, 0, 0.7]))], intr)
+    assert res.mask[64, 64] == 2 and np.isclose(res.depth[64, 64], 0.69, atol=1e-5)
+    assert res.mask[64, 64 + 20] == 1 and np.isclose(res.depth[64, 84], 0.99, atol=1e-5)
+    assert set(np.unique(res.mask)) == {0, 1, 2}
+
+
+def test_lighting_changes_colour_not_depth(renderer):
+    intr = Intrinsics(300, 300, 63.5, 63.5, 128, 128)
+    T = g.pose_from_euler([0.3, 0.5, 0.1], [0, 0, 0.5])
+    a = renderer.render([("dragon", T)], intr)
+    b = renderer.render([("dragon", T)], intr, light=Light(direction_cam=(1.0, 0.0, 0.2), intensity=6.0, ambient=0.1))
+    assert np.array_equal(a.depth, b.depth)
+    on = a.mask > 0
+    assert np.abs(a.rgb[on].astype(int) - b.rgb[on].astype(int)).mean() > 5
+    far = ~cv2.dilate(on.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    assert a.rgb[far].max() == 0  # background stays black (edges are anti-aliased)
+
+
+def test_unknown_mesh_key(renderer):
+    with pytest.raises(KeyError, match="not added"):
+        renderer.render([("nope", np.eye(4))], Intrinsics(10, 10, 4.5, 4.5, 10, 10))

@@ -1,0 +1,18 @@
+# 6-DOF object-tracker benchmark: from raw rig logs to the scored tables of Garon et al. (ECCV 2018).
+# Stages are included below, one file each; `snakemake --cores 2 <stage>` runs one stage alone.
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: "config.yaml"
+
+
+include: "rules/common.smk"
+include: "rules/objects.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        rules.objects.input,

@@ -1,0 +1,54 @@
+"""The real DAG: lint, dry runs at both scales, a run of the tiny config, bad config."""
+import json
+import re
+import shutil
+
+import pytest
+
+from conftest import ROOT, run_snakemake
+
+
+def job_counts(stdout: str) -> dict:
+    table = stdout[stdout.index("Job stats:"):]
+    return {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\w+)\s+(\d+)$", table, re.M)}
+
+
+def test_lint_is_clean():
+    proc = run_snakemake(["--lint"])
+    assert "Congratulations" in proc.stdout + proc.stderr
+
+
+def test_dry_run_default_and_paper(workdir):
+    default = job_counts(run_snakemake(["-n", "--quiet", "rules"], cwd=workdir).stdout)
+    paper = job_counts(run_snakemake(["-n", "--quiet", "rules", "--configfile", "config/paper.yaml"],
+                                     cwd=workdir).stdout)
+    assert default["prepare_object"] == 9
+    assert paper["prepare_object"] == 44  # 11 benchmark + 33 other objects
+
+
+@pytest.mark.workflow
+def test_tiny_run_and_rerun(workdir):
+    run_snakemake(["objects", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
+    info = json.loads((workdir / "results/objects/models_info.json").read_text())
+    assert sorted(info) == ["lego", "lmo_ape"]
+    assert (workdir / "logs/objects/lego.log").read_text().count("diameter") == 1
+    assert (workdir / "benchmarks/objects/lego.tsv").is_file()
+    again = run_snakemake(["objects", "-n", "--configfile", "config/tiny.yaml"], cwd=workdir)
+    assert "Nothing to be done" in again.stdout + again.stderr
+    # rerun one stage on demand
+    forced = run_snakemake(["objects", "-n", "--quiet", "rules", "--configfile", "config/tiny.yaml",
+                            "--forcerun", "prepare_object"], cwd=workdir)
+    assert job_counts(forced.stdout)["prepare_object"] == 2
+
+
+def test_bad_config_is_rejected(workdir):
+    (workdir / "bad.yaml").write_text("objects:\n  benchmark: [Not_An_Id]\n")
+    proc = run_snakemake(["-n", "--configfile", "bad.yaml"], cwd=workdir, check=False)
+    assert proc.returncode != 0
+    assert "Not_An_Id" in proc.stdout + proc.stderr
+    (workdir / "bad.yaml").write_text("objects:\n  benchmark: [nosuchobject]\n")
+    proc = run_snakemake(["-n", "--configfile", "bad.yaml"], cwd=workdir, check=False)
+    assert proc.returncode != 0 and "nosuchobject" in proc.stdout + proc.stderr
+    (workdir / "bad.yaml").write_text("typo_key: 1\n")
+    proc = run_snakemake(["-n", "--configfile", "bad.yaml"], cwd=workdir, check=False)
+    assert proc.returncode != 0 and "typo_key" in proc.stdout + proc.stderr

@@ -10,9 +10,11 @@ configfile: "config.yaml"
 
 include: "rules/common.smk"
 include: "rules/objects.smk"
+include: "rules/simulate.smk"
 
 
 rule all:
     default_target: True
     input:
         rules.objects.input,
+        rules.simulate.input,

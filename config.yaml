@@ -8,3 +8,14 @@ objects:
 objects_stage:
   surface_points: 2000
   preview_px: 256
+capture:
+  source: simulated
+  scenarios: [stability, occlusion, interaction]
+  pivot_corners: 4
+simulate:
+  color_size: [960, 540]
+  fps: 30
+  vicon_rate_hz: 100
+  # shortened sequences: stability keeps 10 scored frames after the 20 skipped ones
+  durations_s: {stability: 1.0, occlusion: 1.0, interaction: 2.0, objcal: 0.3, depth_target: 0.2, checkerboard: 4.0, pivot: 4.0}
+  depth_target_distances_m: [0.6, 0.9, 1.2, 1.5, 1.8]

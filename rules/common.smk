@@ -5,6 +5,10 @@ import json
 from snakemake.utils import validate
 
 from sixdof.objects import read_objects_sheet, select_objects
+from sixdof.render import select_platform
+
+# probe the headless OpenGL platform once; jobs inherit PYOPENGL_PLATFORM
+select_platform()
 
 
 validate(config, "../schemas/config.schema.yaml")
@@ -19,6 +23,7 @@ ALL_OBJECTS = BENCHMARK_OBJECTS + OTHER_OBJECTS
 
 wildcard_constraints:
     object=r"[a-z][a-z0-9_]{0,63}",
+    session=r"calib_[a-z0-9_]+|[a-z][a-z0-9_]{0,63}-[a-z0-9_]+",
 
 
 def object_mesh(wildcards):
@@ -30,3 +35,20 @@ def object_seed(name):
     """A stable per-name seed derived from the master seed (independent of job order)."""
     digest = hashlib.sha256(f"{config['seed']}:{name}".encode()).hexdigest()
     return int(digest[:8], 16)
+
+
+# ------------------------------------------------------------------------ capture sessions
+from sixdof.scenarios import sequence_names
+from sixdof.simulate import session_names
+
+SEQUENCES = sequence_names(config["capture"]["scenarios"])
+SESSIONS = session_names(BENCHMARK_OBJECTS, SEQUENCES, config["capture"]["pivot_corners"])
+SIMULATED = config["capture"]["source"] == "simulated"
+# raw logs: written by the simulator, or a folder of real recordings with the same layout
+RAW_DIR = "resources/raw" if SIMULATED else config["capture"]["source"]
+
+
+def session_objects(wildcards):
+    """Mesh files a session needs (its object, if any)."""
+    obj = wildcards.session.partition("-")[0]
+    return [OBJECTS.loc[obj, "mesh_path"]] if obj in OBJECTS.index else []

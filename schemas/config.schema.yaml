@@ -45,3 +45,68 @@ properties:
         maximum: 1024
         default: 256
         description: Side of one rendered view in the per-object preview sheet, pixels.
+  capture:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      source:
+        type: string
+        default: simulated
+        description: >-
+          "simulated" runs the rig simulator (rule simulate_session); any other value is the path of
+          a folder of real raw logs with the same layout (docs/raw_formats.md).
+      scenarios:
+        type: array
+        items: {type: string, enum: [stability, occlusion, interaction]}
+        uniqueItems: true
+        default: [stability, occlusion, interaction]
+        description: Which of the paper's scenarios are captured (all 27 sequences by default).
+      pivot_corners:
+        type: integer
+        minimum: 3
+        maximum: 4
+        default: 4
+        description: Checkerboard corners calibrated with the pivot probe.
+  simulate:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      color_size:
+        type: array
+        items: {type: integer, minimum: 64}
+        minItems: 2
+        maxItems: 2
+        default: [960, 540]
+        description: Kinect colour resolution (width, height); the sensor's native one is 1920x1080.
+      fps: {type: number, exclusiveMinimum: 0, default: 30, description: Kinect frame rate (Hz).}
+      vicon_rate_hz: {type: number, exclusiveMinimum: 0, default: 100}
+      markers_per_object: {type: integer, minimum: 3, default: 7}
+      marker_diameter_mm: {type: number, exclusiveMinimum: 0, default: 3}
+      turntable_deg_s: {type: number, default: 40, description: Turntable speed in the occlusion scenario.}
+      depth_target_distances_m:
+        type: array
+        items: {type: number, minimum: 0.5, maximum: 4.5}
+        minItems: 2
+        default: [0.6, 0.9, 1.2, 1.5, 1.8]
+      durations_s:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: >-
+          Recorded durations (s). stability, occlusion, interaction: per sequence; objcal and
+          depth_target: per static placement; checkerboard and pivot: per session.
+        properties:
+          stability: {type: number, exclusiveMinimum: 0, default: 5.0}
+          occlusion: {type: number, exclusiveMinimum: 0, default: 10.0}
+          interaction: {type: number, exclusiveMinimum: 0, default: 20.0}
+          objcal: {type: number, exclusiveMinimum: 0, default: 0.5}
+          depth_target: {type: number, exclusiveMinimum: 0, default: 0.3}
+          checkerboard: {type: number, exclusiveMinimum: 0, default: 10.0}
+          pivot: {type: number, exclusiveMinimum: 0, default: 5.0}
+      sensor:
+        type: object
+        default: {}
+        description: Overrides of the sensor-model constants (sixdof.simulate.SENSOR_DEFAULTS).
+        additionalProperties: {type: number}

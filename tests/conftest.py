@@ -40,3 +40,9 @@ def workdir(tmp_path):
         (shutil.copytree if src.is_dir() else shutil.copy2)(src, dst / name)
     os.symlink(ROOT / "data", dst / "data")
     return dst
+
+
+# choose the OpenGL platform once for the whole test session (subprocesses inherit it)
+from sixdof.render import select_platform  # noqa: E402
+
+select_platform()

@@ -24,6 +24,9 @@ def test_dry_run_default_and_paper(workdir):
                                      cwd=workdir).stdout)
     assert default["prepare_object"] == 9
     assert paper["prepare_object"] == 44  # 11 benchmark + 33 other objects
+    # 4 pivot corners + checkerboard + depth target, then per object: objcal + 27 sequences
+    assert default["simulate_session"] == 6 + 3 * 28
+    assert paper["simulate_session"] == 6 + 11 * 28
 
 
 @pytest.mark.workflow
@@ -52,3 +55,22 @@ def test_bad_config_is_rejected(workdir):
     (workdir / "bad.yaml").write_text("typo_key: 1\n")
     proc = run_snakemake(["-n", "--configfile", "bad.yaml"], cwd=workdir, check=False)
     assert proc.returncode != 0 and "typo_key" in proc.stdout + proc.stderr
+
+
+@pytest.mark.workflow
+def test_tiny_simulate_stage(workdir):
+    run_snakemake(["simulate", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
+    raw = workdir / "resources/raw"
+    sessions = sorted(p.name for p in raw.iterdir())
+    assert len(sessions) == 6 + 28 and "lego-interaction_hard" in sessions
+    assert (raw / "lego-occlusion_h_75/kinect/depth/000000.png").is_file()
+    assert (workdir / "resources/truth/lego-occlusion_h_75/truth.json").is_file()
+    assert (workdir / "results/simulate/contact_sheets/calib_checkerboard.png").is_file()
+    assert (workdir / "benchmarks/simulate/calib_checkerboard.tsv").is_file()
+    assert not any(p.name.startswith(".") for p in raw.iterdir())  # no temporary leftovers
+
+
+def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):
+    (workdir / "real.yaml").write_text(f"capture:\n  source: {tmp_path}\n")
+    proc = run_snakemake(["simulate", "-n", "--configfile", "real.yaml"], cwd=workdir)
+    assert "simulate_session" not in proc.stdout

@@ -201,3 +201,38 @@ def interpolate_pose(t0_s, T0, t1_s, T1, t_s) -> np.ndarray:
 def random_rotations(n: int, rng: np.random.Generator) -> np.ndarray:
     """``n`` rotation matrices drawn uniformly (Haar measure) on SO(3)."""
     return Rotation.random(n, rng=rng).as_matrix()
+
+
+def fit_rigid(src, dst, weights=None) -> np.ndarray:
+    """Least-squares rigid transform ``T`` with ``dst ~ R src + t`` (Kabsch / Umeyama without scale).
+
+    With centroids :math:`\\bar s, \\bar d` and :math:`H = \\sum_i w_i (s_i - \\bar s)(d_i - \\bar d)^T
+    = U S V^T`: :math:`R = V \\mathrm{diag}(1, 1, \\det(V U^T)) U^T`, :math:`t = \\bar d - R \\bar s`.
+    Needs at least three non-collinear points.
+    """
+    s = np.asarray(src, dtype=np.float64)
+    d = np.asarray(dst, dtype=np.float64)
+    if s.shape != d.shape or s.ndim != 2 or s.shape[1] != 3 or len(s) < 3:
+        raise ValueError(f"fit_rigid needs two (N >= 3, 3) arrays, got {s.shape} and {d.shape}")
+    w = np.ones(len(s)) if weights is None else np.asarray(weights, dtype=np.float64)
+    w = w / w.sum()
+    sc, dc = w @ s, w @ d
+    H = (s - sc).T @ ((d - dc) * w[:, None])
+    U, _, Vt = np.linalg.svd(H)
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
+    R = Vt.T @ D @ U.T
+    return make_pose(R, dc - R @ sc)
+
+
+def look_at(eye_m, target_m, up=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """``T_cam_to_world`` of an OpenCV camera at ``eye_m`` looking at ``target_m``: z forward,
+    x right, y down, with ``up`` (world) pointing up in the image."""
+    eye = np.asarray(eye_m, dtype=np.float64)
+    z = np.asarray(target_m, dtype=np.float64) - eye
+    z /= np.linalg.norm(z)
+    x = np.cross(z, np.asarray(up, dtype=np.float64))
+    if np.linalg.norm(x) < 1e-9:
+        raise ValueError("look_at: viewing direction parallel to 'up'")
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    return make_pose(np.stack([x, y, z], axis=1), eye)

@@ -72,9 +72,9 @@ class Light:
 
 @dataclass
 class RenderResult:
-    rgb: np.ndarray | None
-    depth: np.ndarray
-    mask: np.ndarray
+    rgb: np.ndarray | None     # None when rendered with rgb=False
+    depth: np.ndarray | None   # None when rendered with depth=False
+    mask: np.ndarray | None
     intrinsics: Intrinsics
 
 
@@ -122,8 +122,12 @@ class Renderer:
         return key in self._nodes
 
     # ---------------------------------------------------------------------------- render
-    def render(self, objects, intr: Intrinsics, light: Light | None = None, rgb: bool = True) -> RenderResult:
-        """Render ``objects``, a list of ``(key, T_obj_to_cam)`` (OpenCV frame, metres)."""
+    def render(self, objects, intr: Intrinsics, light: Light | None = None, rgb: bool = True,
+               depth: bool = True) -> RenderResult:
+        """Render ``objects``, a list of ``(key, T_obj_to_cam)`` (OpenCV frame, metres).
+        ``rgb=False`` skips the colour pass, ``depth=False`` the depth and mask pass."""
+        if not (rgb or depth):
+            raise ValueError("nothing to render: rgb and depth both off")
         pr = self._pr
         keys = [k for k, _ in objects]
         if len(set(keys)) != len(keys):
@@ -149,28 +153,33 @@ class Renderer:
         self.scene.ambient_light = np.full(3, light.ambient)
 
         r = self._renderer
-        if (r.viewport_width, r.viewport_height) != (intr.width, intr.height):
-            r.viewport_width, r.viewport_height = intr.width, intr.height
+        # Resizing reallocates the (multisampled) framebuffer, which costs more than drawing a
+        # few extra pixels: an image that fits the current viewport and covers at least a quarter
+        # of it is drawn into the top-left corner and cropped (pixel coordinates are unchanged).
+        W, H = r.viewport_width, r.viewport_height
+        if not (intr.width <= W and intr.height <= H and 4 * intr.width * intr.height >= W * H):
+            r.viewport_width, r.viewport_height = W, H = intr.width, intr.height
         # Depth and mask come from pyrender's segmentation pass, which rasterises without
         # multisampling: the resolve of a 4x MSAA depth buffer returns one sub-pixel sample and
         # would put the depth up to half a pixel off. Colour keeps the anti-aliased pass.
-        seg_map = {self._nodes[k]: (i + 1,) * 3 for i, k in enumerate(keys)}
-        seg, depth = r.render(self.scene, flags=pr.RenderFlags.SEG, seg_node_map=seg_map)
-        depth = np.asarray(depth, dtype=np.float32)
-        mask = np.ascontiguousarray(seg[..., 0]).astype(np.uint8)
-        mask[depth <= 0] = 0
-        color = None
+        z = mask = color = None
+        if depth:
+            seg_map = {self._nodes[k]: (i + 1,) * 3 for i, k in enumerate(keys)}
+            seg, z = r.render(self.scene, flags=pr.RenderFlags.SEG, seg_node_map=seg_map)
+            z = np.ascontiguousarray(z[:intr.height, :intr.width], dtype=np.float32)
+            mask = np.ascontiguousarray(seg[:intr.height, :intr.width, 0]).astype(np.uint8)
+            mask[z <= 0] = 0
         if rgb:
             color, _ = r.render(self.scene)
-            color = np.ascontiguousarray(color[..., :3])
-        return RenderResult(color, depth, mask, intr)
+            color = np.ascontiguousarray(color[:intr.height, :intr.width, :3])
+        return RenderResult(color, z, mask, intr)
 
     def render_crop(self, objects, intr: Intrinsics, window, out_size: int, light: Light | None = None,
-                    rgb: bool = True) -> RenderResult:
+                    rgb: bool = True, depth: bool = True) -> RenderResult:
         """Render only the square ``window = (u0, v0, side_px)`` of the image of ``intr`` (top-left
         pixel edge and side in full-image pixels), resampled to ``out_size`` x ``out_size``."""
         u0, v0, side = window
-        return self.render(objects, intr.cropped(u0, v0, side, out_size), light=light, rgb=rgb)
+        return self.render(objects, intr.cropped(u0, v0, side, out_size), light=light, rgb=rgb, depth=depth)
 
     def close(self) -> None:
         self._renderer.delete()

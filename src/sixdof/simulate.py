@@ -1,0 +1,765 @@
+"""A simulator of the Vicon + Kinect V2 capture rig of Garon et al. (2018).
+
+It writes exactly the raw formats of a real rig (:mod:`sixdof.vicon`, :mod:`sixdof.kinect`;
+docs/raw_formats.md) into ``raw/<session>/`` and keeps what only a simulator knows (the time
+offset, the calibrations, the true poses, the depth bias, marker-free depth) apart in
+``truth/<session>/``. Only accuracy reports may read the truth.
+
+Physical time ``t`` (s) is hidden. The Vicon clock reads ``t + a`` and counts frames
+``f = round((t + a) * rate)``; the Kinect clock reads ``t + b`` in 0.125 ms ticks. The unknown
+constant offset is ``delta = a - b``: ``t_vicon = t_kinect + delta``.
+
+Sessions (names are the folder names):
+
+- ``calib_pivot_<k>``: the probe's tip held on checkerboard corner k and pivoted (Vicon only);
+- ``calib_checkerboard``: the board moved at varying speed in front of the Kinect;
+- ``calib_depth_target``: a planar target held at several distances;
+- ``<object>-objcal``: the object static on the table in three placements;
+- ``<object>-<sequence>``: the paper's 27 sequences (:mod:`sixdof.scenarios`).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from . import atomic, kinect, scene, vicon
+from .camera import Intrinsics, depth_m_to_mm, project, undistort_pixels
+from .geometry import (compose, fit_rigid, inverse, look_at, m_to_mm, make_pose, mm_to_m, pose_from_rotvec,
+                       transform_points)
+from .scenarios import parse_sequence
+
+# Kinect V2 values used by the authors (REFERENCE.md): colour at 1920x1080, depth (libfreenect2).
+COLOR_FULL = Intrinsics(1081.37, 1081.37, 959.5, 539.5, 1920, 1080)
+DEPTH = Intrinsics(365.456, 365.456, 254.878, 205.395, 512, 424, (0.0905, -0.2682, 0.0, 0.0, 0.0951))
+
+SENSOR_DEFAULTS = {
+    "vicon_noise_static_mm": 0.15,      # marker noise of a static body
+    "vicon_noise_per_mps_mm": 0.9,      # extra marker noise per m/s of marker speed (<= 2 mm)
+    "vicon_dropout_start": 0.004,       # per marker and frame
+    "vicon_dropout_end": 0.15,
+    "vicon_missing_frame": 0.003,       # whole frames lost
+    "depth_noise_mm": 0.6,              # sigma = a + b z^2
+    "depth_noise_per_m2_mm": 1.2,
+    "flying_pixel_prob": 0.35,
+    "grazing_start_deg": 72.0,
+    "depth_min_m": 0.5,
+    "depth_max_m": 4.5,
+    "marker_patch_mm": 18.0,            # side of the retro-reflective artefact patch
+    "marker_spike_sigma_mm": 180.0,
+    "marker_hole_prob": 0.25,
+    "color_noise": 2.0,                 # sigma, 8-bit levels
+    "timestamp_jitter_ms": 0.3,
+    "capture_jitter_ms": 0.5,
+}
+
+BOARD = {"cols": 9, "rows": 6, "square_m": 0.03, "margin_m": 0.03}
+PROBE_LENGTH_M = 0.15          # tip to marker centre
+PROBE_MARKER_DIAMETER_M = 0.01
+
+
+def _seed(*parts) -> int:
+    return int(hashlib.sha256(":".join(map(str, parts)).encode()).hexdigest()[:8], 16)
+
+
+def session_names(objects, sequences, n_pivot: int = 4) -> list[str]:
+    names = [f"calib_pivot_{k}" for k in range(n_pivot)] + ["calib_checkerboard", "calib_depth_target"]
+    for o in objects:
+        names += [f"{o}-objcal"] + [f"{o}-{s}" for s in sequences]
+    return names
+
+
+def parse_session(name: str) -> dict:
+    if name.startswith("calib_pivot_"):
+        return {"kind": "pivot", "corner": int(name.rsplit("_", 1)[1])}
+    if name in ("calib_checkerboard", "calib_depth_target"):
+        return {"kind": name[len("calib_"):]}
+    obj, _, seq = name.partition("-")
+    if not obj or not seq:
+        raise ValueError(f"{name!r} is not a session name")
+    if seq == "objcal":
+        return {"kind": "objcal", "object": obj}
+    return {"kind": "sequence", "object": obj, "sequence": seq, **parse_sequence(seq)}
+
+
+# ---------------------------------------------------------------------------------------- rig
+@dataclass
+class Rig:
+    """The constants of one (simulated) rig, all drawn from the seed."""
+
+    calib: kinect.FactoryCalibration
+    T_knt_to_kntm: np.ndarray
+    kinect_markers: np.ndarray          # (5, 3) in kntm
+    T_pattern_to_brd: np.ndarray
+    board_markers: np.ndarray           # (5, 3) in brd
+    target_markers: np.ndarray          # (4, 3) in tgt (= target face frame)
+    delta_s: float                      # t_vicon = t_kinect + delta
+    kinect_clock_s: float               # b
+    depth_scale: float                  # measured z = scale * z + offset
+    depth_offset_m: float
+    depth_delay_s: float                # depth captured this long after colour
+    sensor: dict = field(default_factory=dict)
+
+    @property
+    def vicon_clock_s(self) -> float:
+        return self.kinect_clock_s + self.delta_s
+
+    def corners_pattern(self) -> np.ndarray:
+        """Inner corners in the pattern frame, OpenCV row-major order, (M, 3)."""
+        c, r, s = BOARD["cols"] - 1, BOARD["rows"] - 1, BOARD["square_m"]
+        jj, ii = np.mgrid[0:r, 0:c]
+        return np.column_stack([ii.ravel() * s, jj.ravel() * s, np.zeros(ii.size)])
+
+    def pivot_corners(self) -> list[int]:
+        """Indices (row-major) of the four outer inner corners that are pivot-calibrated."""
+        c, r = BOARD["cols"] - 1, BOARD["rows"] - 1
+        return [0, c - 1, (r - 1) * c, r * c - 1]
+
+
+def make_rig(seed: int, color_size=(960, 540), sensor: dict | None = None) -> Rig:
+    rng = np.random.default_rng(_seed(seed, "rig"))
+    color = COLOR_FULL.resized(*color_size)
+    T_d2c = pose_from_rotvec(np.deg2rad(rng.normal(0, 0.3, 3)), [0.0521 + rng.normal(0, 0.001), rng.normal(0, 0.001), rng.normal(0, 0.001)])
+    calib = kinect.FactoryCalibration(color, DEPTH, T_d2c)
+    # Kinect markers on the housing top; the RGB camera sits ~7 cm below and in front of them
+    km = np.column_stack([rng.uniform(-0.11, 0.11, 5), rng.uniform(-0.03, 0.03, 5), rng.uniform(-0.02, 0.02, 5)])
+    km -= km.mean(axis=0)
+    T_knt_to_kntm = make_pose(Rotation.from_euler("xyz", rng.normal(0, 4, 3), degrees=True).as_matrix()
+                              @ Rotation.from_euler("x", -90, degrees=True).as_matrix(),
+                              [rng.normal(0.02, 0.01), rng.normal(-0.03, 0.01), rng.normal(-0.07, 0.01)])
+    # board markers in the margin, raised 6 mm in front of the printed face
+    w = (BOARD["cols"] - 2) * BOARD["square_m"]
+    h = (BOARD["rows"] - 2) * BOARD["square_m"]
+    mpat = np.array([[-0.045, -0.045, -0.006], [w + 0.045, -0.045, -0.006], [w + 0.045, h + 0.045, -0.006],
+                     [-0.045, h + 0.045, -0.006], [w * rng.uniform(0.2, 0.8), -0.047, -0.006]])
+    R_b = Rotation.random(rng=rng).as_matrix()
+    c_b = mpat.mean(axis=0)
+    T_pattern_to_brd = make_pose(R_b, -R_b @ c_b)
+    board_markers = transform_points(T_pattern_to_brd, mpat)
+    target_markers = np.array([[-0.3, -0.3, -0.006], [0.3, -0.3, -0.006], [0.3, 0.3, -0.006], [-0.25, 0.32, -0.006]])
+    return Rig(calib, T_knt_to_kntm, km, T_pattern_to_brd, board_markers, target_markers,
+               delta_s=float(rng.uniform(-0.08, 0.08)), kinect_clock_s=float(rng.uniform(50, 500)),
+               depth_scale=float(rng.uniform(1.006, 1.014)), depth_offset_m=float(rng.uniform(-0.012, -0.004)),
+               depth_delay_s=float(rng.uniform(0.003, 0.012)), sensor={**SENSOR_DEFAULTS, **(sensor or {})})
+
+
+@dataclass
+class ObjectBody:
+    """An object with its marker body: markers in ``obj`` and the Vicon subject frame ``objm``."""
+
+    id: str
+    mesh: object
+    markers_obj: np.ndarray
+    T_obj_to_objm: np.ndarray
+
+    @property
+    def markers_objm(self) -> np.ndarray:
+        return transform_points(self.T_obj_to_objm, self.markers_obj)
+
+
+def make_object_body(object_id: str, mesh, seed: int, n_markers: int = 7, marker_diameter_m: float = 0.003) -> ObjectBody:
+    rng = np.random.default_rng(_seed(seed, "markers", object_id))
+    centres, _, _ = scene.marker_layout(mesh, n_markers, rng, marker_diameter_m / 2)
+    R = Rotation.random(rng=rng).as_matrix()  # the subject's axes: the world's when it was created
+    c = centres.mean(axis=0)
+    return ObjectBody(object_id, mesh, centres, make_pose(R, -R @ c))
+
+
+# ----------------------------------------------------------------------------------- motions
+def _smooth_path(rng, t, amp, freq_hz, k=3):
+    """(N, D) sum of ``k`` sinusoids per axis, zero at t = 0, with random frequencies around
+    ``freq_hz`` and amplitudes ``amp`` (D,)."""
+    amp = np.asarray(amp, dtype=np.float64)
+    out = np.zeros((len(t), len(amp)))
+    for d in range(len(amp)):
+        for _ in range(k):
+            f = freq_hz * rng.uniform(0.6, 1.4)
+            ph = rng.uniform(0, 2 * np.pi)
+            out[:, d] += amp[d] / k * (np.sin(2 * np.pi * f * t + ph) - np.sin(ph))
+    return out
+
+
+def _resting_pose(mesh, rng, xy, z_base):
+    """A stable-looking random placement: random yaw, one of the mesh's principal axes up."""
+    R = Rotation.from_euler("zx", [rng.uniform(0, 360), rng.choice([0, 90, 180, 270])], degrees=True).as_matrix()
+    low = (mesh.vertices @ R.T)[:, 2].min()
+    return make_pose(R, [xy[0], xy[1], z_base - low])
+
+
+class SessionMotion:
+    """Poses of every body of a session as functions of physical time (relative to its start).
+
+    ``poses(t)`` returns ``{body: (N, 4, 4) T_body_to_vcn}``; bodies: ``knt`` (colour camera),
+    ``obj``, ``hand``, ``turntable``, ``panel``, ``distractor_<k>``, ``pattern`` (board),
+    ``target``, and ``probe_tip`` / ``probe_marker`` (positions, translation only).
+    """
+
+    def __init__(self, spec: dict, rig: Rig, body: ObjectBody | None, rng: np.random.Generator, durations: dict):
+        self.spec, self.rig, self.body, self.rng = spec, rig, body, rng
+        kind = spec["kind"]
+        self.windows = [(0.0, durations.get(kind if kind != "sequence" else spec["scenario"], 1.0))]
+        self.static = {}
+        getattr(self, f"_setup_{kind}")(durations)
+
+    # each _setup_ fills self.static (constant bodies), self.windows (recorded time spans) and self._dyn
+    def _setup_pivot(self, d):
+        rng = self.rng
+        self.T_pattern = make_pose(Rotation.from_euler("xz", [180, rng.uniform(-30, 30)], degrees=True).as_matrix(),
+                                   [rng.uniform(-0.2, 0.2), rng.uniform(-0.1, 0.2), scene.TABLE_TOP_Z_M + 0.005])
+        corner = self.rig.corners_pattern()[self.rig.pivot_corners()[self.spec["corner"]]]
+        self.tip = transform_points(self.T_pattern, corner[None])[0]
+        self.static["pattern"] = self.T_pattern
+        self.ph = rng.uniform(0, 2 * np.pi, 2)
+
+    def _setup_checkerboard(self, d):
+        self.static["knt"] = look_at([0.0, -1.1, 1.25], [0.0, 0.2, 1.0])
+        self.ph = self.rng.uniform(0, 2 * np.pi, 6)
+
+    def _setup_depth_target(self, d):
+        self.static["knt"] = look_at([0.0, -1.1, 1.1], [0.0, 0.5, 1.0])
+        dists = d.get("depth_target_distances_m", [0.6, 1.0, 1.4, 1.8])
+        hold = d.get("depth_target", 0.3)
+        self.windows = [(k * (hold + 1.0), k * (hold + 1.0) + hold) for k in range(len(dists))]
+        K = self.static["knt"]
+        self.targets = []
+        for dist in dists:
+            centre = transform_points(K, [[self.rng.uniform(-0.1, 0.1), self.rng.uniform(-0.05, 0.05), dist]])[0]
+            tilt = Rotation.from_euler("xy", self.rng.uniform(-15, 15, 2), degrees=True).as_matrix()
+            self.targets.append(make_pose(K[:3, :3] @ tilt, centre))  # face (-z) towards the camera
+
+    def _setup_objcal(self, d):
+        hold = d.get("objcal", 0.5)
+        self.windows = [(k * (hold + 1.0), k * (hold + 1.0) + hold) for k in range(3)]
+        self.placements = [_resting_pose(self.body.mesh, self.rng, (self.rng.uniform(-0.15, 0.15), self.rng.uniform(0.0, 0.2)),
+                                         scene.TABLE_TOP_Z_M) for _ in range(3)]
+        c = self.placements[0][:3, 3]
+        self.static["knt"] = look_at(c + [0.0, -0.7, 0.45], c)
+
+    def _setup_sequence(self, d):
+        rng, p, sc = self.rng, self.spec["params"], self.spec["scenario"]
+        mesh = self.body.mesh
+        if sc == "stability":
+            self.T_obj = _resting_pose(mesh, rng, (0.0, 0.1), scene.TABLE_TOP_Z_M)
+            c = self.T_obj[:3, 3]
+            az = np.deg2rad([-50, -15, 20, 55][p["viewpoint"] - 1] + rng.uniform(-5, 5))
+            el = np.deg2rad(rng.uniform(20, 35))
+            eye = c + p["distance_m"] * np.array([np.sin(az) * np.cos(el), -np.cos(az) * np.cos(el), np.sin(el)])
+            self.static["knt"] = look_at(eye, c)
+            self.static["obj"] = self.T_obj
+            if p["distractors"]:
+                w = float(mesh.extents.max())
+                for k, (frac, side) in enumerate(((0.35, -1), (0.5, 1))):
+                    base = c + frac * (eye - c)
+                    lateral = np.cross(eye - c, [0, 0, 1.0])
+                    lateral /= np.linalg.norm(lateral)
+                    pos = base + side * lateral * (1 - frac) * 0.35 * w  # overlaps the object's side
+                    self.static[f"distractor_{k}"] = make_pose(t_m=[pos[0], pos[1], scene.TABLE_TOP_Z_M])
+        elif sc == "occlusion":
+            top = np.array([0.0, 0.1, scene.TABLE_TOP_Z_M + 0.03])
+            self.static["turntable"] = make_pose(t_m=top)
+            self.T_rest = _resting_pose(mesh, rng, (0.0, 0.0), 0.0)
+            self.T_rest[:3, 3] -= [self.T_rest[0, 3], self.T_rest[1, 3], 0.0]
+            self.omega = np.deg2rad(d.get("turntable_deg_s", 40.0)) * rng.choice([-1, 1])
+            self.yaw0 = rng.uniform(0, 2 * np.pi)
+            centre = top + [0, 0, float((mesh.vertices @ self.T_rest[:3, :3].T)[:, 2].max() / 2)]
+            el = np.deg2rad(15)
+            eye = centre + p["distance_m"] * np.array([0.0, -np.cos(el), np.sin(el)])
+            K = look_at(eye, centre)
+            self.static["knt"] = K
+            pct = p["occlusion_percent"]
+            if pct > 0:
+                w = float(mesh.extents.max())
+                z_obj = p["distance_m"]
+                z_pan = z_obj - 0.3
+                pw, ph = 0.6, 0.7
+                if p["orientation"] == "h":   # enters from the left of the image
+                    edge = (-w / 2 + pct / 100 * w) * z_pan / z_obj
+                    local = [edge - pw / 2, 0.0, z_pan]
+                else:                          # enters from the bottom of the image (camera +y)
+                    edge = (w / 2 - pct / 100 * w) * z_pan / z_obj
+                    local = [0.0, edge + ph / 2, z_pan]
+                self.static["panel"] = compose(K, make_pose(np.eye(3), local))
+        else:  # interaction
+            motion = p["motion"]
+            c0 = np.array([0.0, 0.15, 1.05])
+            self.static["knt"] = look_at([0.05, -0.75, 1.2], c0)
+            self.R0 = Rotation.random(rng=rng).as_matrix()
+            amp_t, amp_r, f = {"translation": (0.10, 0.0, 0.35), "rotation": (0.01, 50.0, 0.3),
+                               "full": (0.08, 35.0, 0.3), "hard": (0.12, 55.0, 1.0)}[motion]
+            self.c0, self.amp_t, self.amp_r, self.f = c0, amp_t, np.deg2rad(amp_r), f
+            self.path_seed = int(rng.integers(2**31))
+            T0 = make_pose(self.R0, c0)
+            low = (mesh.vertices @ self.R0.T)[:, 2].min()
+            T_hand0 = make_pose(Rotation.from_euler("z", 90, degrees=True).as_matrix(), c0 + [0, 0.0, low - 0.018])
+            self.T_hand_to_obj = inverse(T0) @ T_hand0
+
+    def poses(self, t) -> dict:
+        t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        n = len(t)
+        out = {k: np.repeat(v[None], n, axis=0) for k, v in self.static.items()}
+        kind = self.spec["kind"]
+        if kind == "pivot":
+            theta = np.deg2rad(25 + 12 * np.sin(2 * np.pi * 0.31 * t + self.ph[0]))
+            psi = 2 * np.pi * 0.37 * t + self.ph[1]
+            up = np.column_stack([np.sin(theta) * np.cos(psi), np.sin(theta) * np.sin(psi), np.cos(theta)])
+            out["probe_marker"] = make_pose(t_m=self.tip + PROBE_LENGTH_M * up)
+        elif kind == "checkerboard":
+            K = self.static["knt"]
+            ph = 2 * np.pi * (0.08 * t + 0.025 * t * t)  # a chirp: the board moves faster and faster
+            local = np.column_stack([0.22 * np.sin(ph + self.ph[0]), 0.12 * np.sin(1.3 * ph + self.ph[1]),
+                                     1.0 + 0.3 * np.sin(0.7 * ph + self.ph[2])])
+            ang = np.column_stack([25 * np.sin(0.9 * ph + self.ph[3]), 25 * np.sin(1.1 * ph + self.ph[4]),
+                                   15 * np.sin(0.5 * ph + self.ph[5])])
+            R = K[:3, :3] @ Rotation.from_euler("xyz", ang, degrees=True).as_matrix()
+            centre = transform_points(K, local)
+            off = -np.array([(BOARD["cols"] - 2) * BOARD["square_m"] / 2, (BOARD["rows"] - 2) * BOARD["square_m"] / 2, 0])
+            out["pattern"] = make_pose(R, centre + R @ off)
+        elif kind == "depth_target":
+            out["target"] = self._piecewise(t, self.targets)
+        elif kind == "objcal":
+            out["obj"] = self._piecewise(t, self.placements)
+        elif self.spec["scenario"] == "occlusion":
+            yaw = self.yaw0 + self.omega * t
+            Rz = Rotation.from_euler("z", yaw[:, None]).as_matrix()
+            T_tt = self.static["turntable"]
+            out["turntable"] = make_pose(Rz, np.repeat(T_tt[None, :3, 3], n, 0))
+            out["obj"] = compose(out["turntable"], np.repeat(self.T_rest[None], n, 0))
+        elif self.spec["scenario"] == "interaction":
+            rng = np.random.default_rng(self.path_seed)
+            dt = _smooth_path(rng, t, [self.amp_t] * 3, self.f)
+            dr = _smooth_path(rng, t, [self.amp_r] * 3, self.f)
+            R = Rotation.from_rotvec(dr).as_matrix() @ self.R0
+            out["obj"] = make_pose(R, self.c0 + dt)
+            out["hand"] = compose(out["obj"], np.repeat(self.T_hand_to_obj[None], n, 0))
+        return out
+
+    def _piecewise(self, t, poses):
+        """Static poses in the recording windows, interpolated while being moved in between."""
+        from .geometry import interpolate_poses
+
+        knots_t, knots_T = [], []
+        for (a, b), T in zip(self.windows, poses):
+            knots_t += [a - 1e-3, b + 1e-3]
+            knots_T += [T, T]
+        knots_t = np.array(knots_t)
+        q = np.clip(t, knots_t[0], knots_t[-1])
+        return interpolate_poses(knots_t, np.stack(knots_T), q)
+
+
+# ----------------------------------------------------------------------------------- sensors
+def _vicon_noise_mm(rig, speed_mps):
+    s = rig.sensor
+    return s["vicon_noise_static_mm"] + s["vicon_noise_per_mps_mm"] * np.minimum(speed_mps, 2.0)
+
+
+def _dropouts(rng, n_frames, n_markers, p_start, p_end):
+    """(N, M) bool, True where a marker is occluded: a two-state Markov chain per marker."""
+    out = np.zeros((n_frames, n_markers), bool)
+    state = np.zeros(n_markers, bool)
+    for i in range(n_frames):
+        u = rng.random(n_markers)
+        state = np.where(state, u > p_end, u < p_start)
+        out[i] = state
+    return out
+
+
+def simulate_vicon(rig: Rig, motion: SessionMotion, body: ObjectBody | None, t0_phys: float, t_end_phys: float,
+                   rate_hz: float, rng):
+    """Vicon frames covering [t0, t_end]: per subject, noisy marker trajectories with gaps and the
+    segment pose fitted to the visible markers (NaN when fewer than 3). Returns (frames, segments,
+    markers) ready for :func:`sixdof.vicon.write_vicon_csv`."""
+    f0 = int(np.ceil((t0_phys + rig.vicon_clock_s) * rate_hz))
+    f1 = int(np.floor((t_end_phys + rig.vicon_clock_s) * rate_hz))
+    frames = np.arange(f0, f1 + 1)
+    t = frames / rate_hz - rig.vicon_clock_s - motion.t_start
+    P = motion.poses(t)
+    subjects = {}
+    if "knt" in P:
+        subjects["Kinect"] = (compose(P["knt"], np.repeat(inverse(rig.T_knt_to_kntm)[None], len(t), 0)), rig.kinect_markers)
+    if "pattern" in P and motion.spec["kind"] in ("pivot", "checkerboard"):
+        subjects["Board"] = (compose(P["pattern"], np.repeat(inverse(rig.T_pattern_to_brd)[None], len(t), 0)), rig.board_markers)
+    if "target" in P:
+        subjects["Target"] = (P["target"], rig.target_markers)
+    if body is not None and "obj" in P:
+        subjects[body.id] = (compose(P["obj"], np.repeat(inverse(body.T_obj_to_objm)[None], len(t), 0)), body.markers_objm)
+    s = rig.sensor
+    missing = rng.random(len(t)) < s["vicon_missing_frame"]
+    segments, markers = {}, {}
+    for name, (T_seg, model) in subjects.items():
+        true = np.einsum("nij,mj->nmi", T_seg[:, :3, :3], model) + T_seg[:, None, :3, 3]
+        speed = np.linalg.norm(np.gradient(true, 1.0 / rate_hz, axis=0), axis=-1)
+        sigma_m = mm_to_m(_vicon_noise_mm(rig, speed)) / np.sqrt(3)  # per axis
+        meas = true + rng.normal(size=true.shape) * sigma_m[..., None]
+        p_start = s["vicon_dropout_start"] * (4 if name == motion.spec.get("object") and "hand" in P else 1)
+        gone = _dropouts(rng, len(t), len(model), p_start, s["vicon_dropout_end"]) | missing[:, None]
+        meas[gone] = np.nan
+        seg = np.full((len(t), 4, 4), np.nan)
+        for i in range(len(t)):
+            ok = ~gone[i]
+            if ok.sum() >= 3:
+                seg[i] = fit_rigid(model[ok], meas[i, ok])
+        segments[f"{name}:{name}"] = seg
+        for k in range(len(model)):
+            markers[f"{name}:M{k + 1}"] = meas[:, k]
+    if motion.spec["kind"] == "pivot":
+        true = P["probe_marker"][:, :3, 3]
+        speed = np.linalg.norm(np.gradient(true, 1.0 / rate_hz, axis=0), axis=-1)
+        meas = true + rng.normal(size=true.shape) * (mm_to_m(_vicon_noise_mm(rig, speed)) / np.sqrt(3))[:, None]
+        meas[_dropouts(rng, len(t), 1, s["vicon_dropout_start"], s["vicon_dropout_end"])[:, 0] | missing] = np.nan
+        markers["Probe:Tip"] = meas
+    return frames, segments, markers
+
+
+class DepthSensor:
+    """The Kinect V2 depth camera: distortion, bias, distance-dependent noise, flying pixels,
+    grazing-angle dropouts and retro-reflective marker artefacts."""
+
+    def __init__(self, rig: Rig):
+        self.rig = rig
+        intr = rig.calib.depth
+        uv = np.stack(np.meshgrid(np.arange(intr.width), np.arange(intr.height)), -1).reshape(-1, 2).astype(np.float64)
+        xy = undistort_pixels(uv, intr)
+        u_p = intr.fx * xy[:, 0] + intr.cx
+        v_p = intr.fy * xy[:, 1] + intr.cy
+        pad = int(np.ceil(max(0, -u_p.min(), u_p.max() - intr.width + 1, -v_p.min(), v_p.max() - intr.height + 1))) + 2
+        self.pinhole = Intrinsics(intr.fx, intr.fy, intr.cx + pad, intr.cy + pad, intr.width + 2 * pad, intr.height + 2 * pad)
+        self.map_idx = (np.rint(v_p + pad).astype(np.int64) * self.pinhole.width + np.rint(u_p + pad).astype(np.int64))
+        self.rays = np.column_stack([xy, np.ones(len(xy))]).reshape(intr.height, intr.width, 3).astype(np.float32)
+        self.ray_norm = np.linalg.norm(self.rays, axis=-1)
+
+    def distort(self, img):
+        """A pinhole render (padded) -> the distorted sensor image (nearest neighbour)."""
+        intr = self.rig.calib.depth
+        return img.reshape(-1)[self.map_idx].reshape(intr.height, intr.width)
+
+    def add_markers(self, z, centres_dpt, radius_m):
+        """Depth with the marker spheres drawn in (exact ray-sphere intersections near each marker):
+        along the ray :math:`p = s d` the first hit of :math:`|p - c| = r` is
+        :math:`s = (d \\cdot c - \\sqrt{(d \\cdot c)^2 - |d|^2 (|c|^2 - r^2)}) / |d|^2`, and z = s."""
+        z = z.copy()
+        intr = self.rig.calib.depth
+        uv, zc = project(centres_dpt, intr)
+        for c, (u, v), zz in zip(centres_dpt, uv, zc):
+            if not np.isfinite(u) or zz <= 0:
+                continue
+            w = int(np.ceil(intr.fx * radius_m / zz * 1.5)) + 2
+            v0, v1 = max(0, int(v) - w), min(intr.height, int(v) + w + 1)
+            u0, u1 = max(0, int(u) - w), min(intr.width, int(u) + w + 1)
+            if v0 >= v1 or u0 >= u1:
+                continue
+            d = self.rays[v0:v1, u0:u1]
+            dc = d @ c
+            dd = np.sum(d * d, axis=-1)
+            disc = dc * dc - dd * (c @ c - radius_m ** 2)
+            hit = disc >= 0
+            s_hit = np.where(hit, (dc - np.sqrt(np.where(hit, disc, 0))) / dd, np.inf)
+            win = z[v0:v1, u0:u1]
+            closer = hit & ((win <= 0) | (s_hit < win))
+            win[closer] = s_hit[closer]
+        return z
+
+    def measure(self, z_clean, centres_dpt, radius_m, rng):
+        """Sensor depth (mm, uint16) from the true marker-free depth (metres, distorted frame) and
+        the marker centres in the depth camera frame. Returns (depth_mm, patches): each patch is
+        ``(marker index, v, u, marker-free measurement in mm)`` for the corrupted pixels; the
+        marker-free measurement has the same bias and noise, without the marker."""
+        s, rig = self.rig.sensor, self.rig
+        z = self.add_markers(z_clean, centres_dpt, radius_m) if len(centres_dpt) else z_clean
+        sigma = mm_to_m(s["depth_noise_mm"] + s["depth_noise_per_m2_mm"] * z ** 2)
+        noise = (rng.standard_normal(z.shape, dtype=np.float32) * sigma).astype(np.float32)
+        out = np.where(z > 0, rig.depth_scale * z + rig.depth_offset_m + noise, 0.0).astype(np.float32)
+        # flying pixels at depth discontinuities: a mix of the nearest and farthest neighbour
+        k = np.ones((3, 3), np.uint8)
+        z32 = z.astype(np.float32)
+        hi = cv2.dilate(z32, k)
+        lo = -cv2.dilate(-np.where(z32 > 0, z32, 10.0).astype(np.float32), k)
+        fly = (hi - lo > 0.05) & (z > 0) & (rng.random(z.shape, dtype=np.float32) < s["flying_pixel_prob"])
+        out[fly] = (lo + rng.random(z.shape, dtype=np.float32) * (hi - lo))[fly]
+        # missing pixels at grazing angles (surface normal from the depth gradient)
+        P = (self.rays * z[..., None]).astype(np.float32)
+        n = np.cross(np.gradient(P, axis=1), np.gradient(P, axis=0))
+        cos = np.abs(np.sum(n * self.rays, -1)) / (np.linalg.norm(n, axis=-1) * self.ray_norm + 1e-12)
+        ang = np.rad2deg(np.arccos(np.clip(cos, 0, 1)))
+        p_drop = np.clip((ang - s["grazing_start_deg"]) / 15.0, 0, 1)
+        out[(rng.random(z.shape, dtype=np.float32) < p_drop) & ~fly] = 0.0
+        out[(out < s["depth_min_m"]) | (out > s["depth_max_m"])] = 0.0
+        # retro-reflective artefacts around every marker the depth camera sees (within 1 cm)
+        patches = []
+        H, W = z.shape
+        fx = rig.calib.depth.fx
+        uv, zm_all = project(centres_dpt, rig.calib.depth) if len(centres_dpt) else (np.zeros((0, 2)), np.zeros(0))
+        for m, ((u, v), zm) in enumerate(zip(uv, zm_all)):
+            if not np.isfinite(u) or zm <= 0:
+                continue
+            ui, vi = int(round(u)), int(round(v))
+            if not (0 <= ui < W and 0 <= vi < H) or abs(z[vi, ui] - (zm - radius_m)) > 0.01:
+                continue  # outside, or hidden behind something
+            r = max(2, int(round(mm_to_m(s["marker_patch_mm"]) * fx / zm / 2)))
+            v0, v1, u0, u1 = max(0, vi - r), min(H, vi + r + 1), max(0, ui - r), min(W, ui + r + 1)
+            sl = (slice(v0, v1), slice(u0, u1))
+            spike = rng.normal(size=(v1 - v0, u1 - u0)) * mm_to_m(s["marker_spike_sigma_mm"])
+            hole = rng.random((v1 - v0, u1 - u0)) < s["marker_hole_prob"]
+            patch = np.where(hole | (out[sl] == 0), 0.0, np.clip(out[sl] + spike, 0, None))
+            out[sl] = patch
+            vv, uu = (a.ravel() for a in np.mgrid[v0:v1, u0:u1])
+            zc = z_clean[vv, uu]
+            clean = np.where(zc > 0, rig.depth_scale * zc + rig.depth_offset_m + noise[vv, uu], 0.0)
+            patches.append((m, vv, uu, depth_m_to_mm(clean)))
+        return depth_m_to_mm(out), patches
+
+
+# ----------------------------------------------------------------------------------- session
+def _render_list(P, i, T_world_to_cam, body_key):
+    """``[(body, mesh key, T_key_to_cam)]`` of frame ``i``; bodies: room, table and the keys of
+    the motion's poses ``P``."""
+    objs = [("room", "room", T_world_to_cam), ("table", "table", T_world_to_cam)]
+    for name in ("obj", "hand", "turntable", "panel", "distractor_0", "distractor_1", "pattern", "target"):
+        if name not in P:
+            continue
+        T = T_world_to_cam @ P[name][i]
+        keys = {"obj": [body_key, body_key + "__markers"], "pattern": ["board_face", "board_back", "board_markers"],
+                "target": ["target", "target_markers"]}.get(name, [name])
+        objs += [(name, k, T) for k in keys]
+    return objs
+
+
+def _constant_bodies(*pose_sets) -> set:
+    """Bodies whose pose is the same at every frame of every pose set (room and table always)."""
+    names = set.intersection(*[set(P) for P in pose_sets])
+    const = {n for n in names if all(np.array_equal(P[n], np.broadcast_to(P[n][0], P[n].shape)) for P in pose_sets)}
+    return const | {"room", "table"}
+
+
+class _Compositor:
+    """Renders the bodies that never move once, and per frame only the moving ones, z-composited
+    over that background. Exact for a static camera (every session here); with a moving camera
+    everything is rendered every frame."""
+
+    def __init__(self, r, light, static_bodies, intr, rgb):
+        self.r, self.light, self.static, self.intr, self.rgb = r, light, static_bodies, intr, rgb
+        self.bg = None
+
+    def render(self, objs):
+        stat = [(k, T) for b, k, T in objs if b in self.static]
+        dyn = [(k, T) for b, k, T in objs if b not in self.static]
+        if self.bg is None:
+            self.bg = self.r.render(stat, self.intr, light=self.light, rgb=self.rgb)
+        bg = self.bg
+        if not dyn:
+            return (bg.rgb.copy() if self.rgb else None), bg.depth.copy()
+        fg = self.r.render(dyn, self.intr, light=self.light, rgb=self.rgb)
+        take = (fg.depth > 0) & ((bg.depth <= 0) | (fg.depth < bg.depth))
+        z = np.where(take, fg.depth, bg.depth)
+        if not self.rgb:
+            return None, z
+        col = bg.rgb.copy()
+        col[take] = fg.rgb[take]
+        return col, z
+
+
+def simulate_session(name: str, raw_dir, truth_dir, contact_sheet, seed: int, cfg: dict, meshes_by_id: dict) -> dict:
+    """Simulate one session: raw logs into ``raw_dir``, hidden truth into ``truth_dir``, a contact
+    sheet PNG. ``cfg`` is the ``simulate`` section of the config; ``meshes_by_id`` maps object ids
+    to normalised trimesh meshes. Returns a summary dict."""
+    from .render import Light, get_renderer
+
+    spec = parse_session(name)
+    rig = make_rig(seed, tuple(cfg["color_size"]), cfg.get("sensor"))
+    rng = np.random.default_rng(_seed(seed, "session", name))
+    body = None
+    if "object" in spec:
+        body = make_object_body(spec["object"], meshes_by_id[spec["object"]], seed,
+                                cfg["markers_per_object"], mm_to_m(cfg["marker_diameter_mm"]))
+    durations = dict(cfg["durations_s"])
+    durations["depth_target_distances_m"] = cfg["depth_target_distances_m"]
+    durations["turntable_deg_s"] = cfg.get("turntable_deg_s", 40.0)
+    motion = SessionMotion(spec, rig, body, rng, durations)
+    motion.t_start = float(rng.uniform(100, 5000))  # physical start time of the session
+    fps, rate = float(cfg["fps"]), float(cfg["vicon_rate_hz"])
+    s = rig.sensor
+
+    # Kinect capture times (physical, relative to the session start)
+    t_color = np.concatenate([np.arange(a, b, 1.0 / fps) for a, b in motion.windows])
+    t_color = t_color + rng.normal(0, s["capture_jitter_ms"] * 1e-3, len(t_color))
+    t_depth = t_color + rig.depth_delay_s + rng.normal(0, s["capture_jitter_ms"] * 1e-3, len(t_color))
+    t_lo = min(motion.windows[0][0], t_color.min()) - 0.5
+    t_hi = max(motion.windows[-1][1], t_depth.max()) + 0.5
+
+    with atomic.atomic_path(raw_dir) as raw_tmp, atomic.atomic_path(truth_dir) as truth_tmp:
+        raw_tmp.mkdir(parents=True)
+        truth_tmp.mkdir(parents=True)
+        frames, segments, markers = simulate_vicon(rig, motion, body, motion.t_start + t_lo, motion.t_start + t_hi, rate, rng)
+        vicon.write_vicon_csv(raw_tmp / "vicon.csv", rate, frames, segments, markers)
+        session_info = {"session": name, **{k: v for k, v in spec.items() if k != "params"},
+                        "params": spec.get("params", {}), "vicon_rate_hz": rate}
+        if spec["kind"] in ("pivot", "checkerboard"):
+            session_info["board"] = {**BOARD, "inner_corners": [BOARD["cols"] - 1, BOARD["rows"] - 1]}
+        if spec["kind"] == "pivot":
+            session_info["corner_index"] = rig.pivot_corners()[spec["corner"]]
+            session_info["probe"] = {"length_m": PROBE_LENGTH_M, "marker_diameter_m": PROBE_MARKER_DIAMETER_M}
+        if spec["kind"] == "sequence":
+            session_info["sequence"] = spec["sequence"]
+        if spec["kind"] == "depth_target":
+            session_info["target_markers_m"] = rig.target_markers.tolist()  # the target's geometry (known)
+        truth = {"session": name, "delta_s": rig.delta_s, "T_knt_to_kntm": rig.T_knt_to_kntm.tolist(),
+                 "depth_scale": rig.depth_scale, "depth_offset_m": rig.depth_offset_m,
+                 "T_pattern_to_brd": rig.T_pattern_to_brd.tolist(),
+                 "corners_brd_m": transform_points(rig.T_pattern_to_brd, rig.corners_pattern()).tolist()}
+        if body is not None:
+            truth["T_obj_to_objm"] = body.T_obj_to_objm.tolist()
+            truth["markers_obj_m"] = body.markers_obj.tolist()
+        summary = {"session": name, "vicon_frames": int(len(frames)), "kinect_frames": 0}
+        if spec["kind"] != "pivot":
+            summary.update(_simulate_kinect(raw_tmp, truth_tmp, contact_sheet, rig, motion, body, t_color, t_depth, rng,
+                                            meshes_by_id, get_renderer(), Light, mm_to_m(cfg["marker_diameter_mm"]) / 2))
+            truth["n_frames"] = summary["kinect_frames"]
+        atomic.write_json(raw_tmp / "session.json", session_info)
+        atomic.write_json(truth_tmp / "truth.json", truth)
+        if spec["kind"] == "pivot":
+            _vicon_contact_sheet(contact_sheet, markers["Probe:Tip"], name)
+    return summary
+
+
+def _setup_renderer(r, rig, body, marker_radius_m):
+    if not r.has_mesh("room"):
+        r.add_mesh("room", scene.room())
+        r.add_mesh("table", scene.table())
+        r.add_mesh("turntable", scene.turntable())
+        r.add_mesh("panel", scene.panel())
+        r.add_mesh("distractor_0", scene.distractor(0))
+        r.add_mesh("distractor_1", scene.distractor(1))
+        r.add_mesh("hand", scene.hand())
+        face, back = scene.checkerboard(BOARD["cols"], BOARD["rows"], BOARD["square_m"], BOARD["margin_m"])
+        r.add_mesh("board_face", face, smooth=False)
+        r.add_mesh("board_back", back)
+        r.add_mesh("board_markers", scene.marker_spheres(transform_points(inverse(rig.T_pattern_to_brd), rig.board_markers), 0.0047))
+        r.add_mesh("target", scene.plane_target())
+        r.add_mesh("target_markers", scene.marker_spheres(rig.target_markers, 0.0047))
+    if body is not None and not r.has_mesh(body.id):
+        r.add_mesh(body.id, body.mesh)
+        r.add_mesh(body.id + "__markers", scene.marker_spheres(body.markers_obj, marker_radius_m))
+
+
+def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, t_depth, rng, meshes_by_id, r, Light,
+                     marker_radius_m):
+    _setup_renderer(r, rig, body, marker_radius_m)
+    calib = rig.calib
+    kinect.write_calibration(raw / "kinect" / "calibration.json", calib)
+    s = rig.sensor
+    tick = kinect.TICK_S
+
+    def ticks(t):
+        return np.rint((motion.t_start + t + rig.kinect_clock_s + rng.normal(0, s["timestamp_jitter_ms"] * 1e-3, len(t))) / tick).astype(np.int64)
+
+    kinect.write_timestamps(raw / "kinect" / "timestamps.csv", {"color": ticks(t_color), "depth": ticks(t_depth)})
+    Pc, Pd = motion.poses(t_color), motion.poses(t_depth)
+    sensor = DepthSensor(rig)
+    T_dpt_to_knt = calib.T_depth_to_color
+    light = Light(direction_cam=(0.3, 0.8, 0.6), intensity=3.0, ambient=0.4)
+    n = len(t_color)
+    gt_color = np.full((n, 4, 4), np.nan)
+    gt_depth = np.full((n, 4, 4), np.nan)
+    patch_rows = []
+    sheet_color, sheet_depth = [], []
+    pick = set(np.linspace(0, n - 1, min(n, 6)).round().astype(int).tolist())
+    key = body.id if body else ""
+    static = _constant_bodies(Pc, Pd)
+    if "knt" not in static:  # a moving camera: nothing stands still in its images
+        static = set()
+    color_cam = _Compositor(r, light, static, calib.color, rgb=True)
+    depth_cam = _Compositor(r, light, static, sensor.pinhole, rgb=False)
+    pool, writes = ThreadPoolExecutor(max_workers=1), []  # PNG encoding overlaps rendering
+    for i in range(n):
+        T_w2c = inverse(Pc["knt"][i])
+        col, _ = color_cam.render(_render_list(Pc, i, T_w2c, key))
+        noise = rng.standard_normal(col.shape, dtype=np.float32) * np.float32(s["color_noise"])
+        col = np.clip(col + noise, 0, 255).astype(np.uint8)
+        writes.append(pool.submit(kinect.write_color, kinect.frame_path(raw, "color", i), col))
+        T_w2d = inverse(T_dpt_to_knt) @ inverse(Pd["knt"][i])
+        objs_d = [o for o in _render_list(Pd, i, T_w2d, key) if not o[1].endswith("markers")]
+        z_clean = sensor.distort(depth_cam.render(objs_d)[1])
+        centres = np.zeros((0, 3))
+        if body is not None:
+            T_o2d = T_w2d @ Pd["obj"][i]
+            centres = transform_points(T_o2d, body.markers_obj)
+            gt_color[i] = T_w2c @ Pc["obj"][i]
+            gt_depth[i] = T_o2d
+        depth_mm, patches = sensor.measure(z_clean, centres, marker_radius_m, rng)
+        writes.append(pool.submit(kinect.write_depth, kinect.frame_path(raw, "depth", i), depth_mm))
+        for m, vv, uu, clean_mm in patches:
+            patch_rows.append(np.column_stack([np.full(len(vv), i), np.full(len(vv), m), vv, uu, clean_mm, depth_mm[vv, uu]]))
+        if i in pick:
+            sheet_color.append(col)
+            sheet_depth.append(depth_mm)
+    for w in writes:
+        w.result()
+    pool.shutdown()
+    patches = np.concatenate(patch_rows).astype(np.int64) if patch_rows else np.zeros((0, 6), np.int64)
+    with atomic.atomic_path(truth_dir / "frames.npz") as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, t_color_phys_s=t_color + motion.t_start, t_depth_phys_s=t_depth + motion.t_start,
+                                T_obj_to_knt=gt_color, T_obj_to_dpt=gt_depth,
+                                T_knt_to_vcn=Pc["knt"], marker_patches=patches,
+                                marker_patch_columns=np.array(["frame", "marker", "v", "u", "clean_mm", "raw_mm"]))
+    _contact_sheet(contact_sheet, sheet_color, sheet_depth)
+    return {"kinect_frames": n, "marker_patch_pixels": int(len(patches))}
+
+
+def _colourise_depth(d_mm, lo=400, hi=2500):
+    d = d_mm.astype(np.float32)
+    x = np.clip((d - lo) / (hi - lo) * 255, 0, 255).astype(np.uint8)
+    c = cv2.applyColorMap(x, cv2.COLORMAP_TURBO)
+    c[d_mm == 0] = 0
+    return cv2.cvtColor(c, cv2.COLOR_BGR2RGB)
+
+
+def _contact_sheet(path, colors, depths, tile_w=320):
+    rows = []
+    for col, dep in zip(colors, depths):
+        h = int(round(col.shape[0] * tile_w / col.shape[1]))
+        a = cv2.resize(col, (tile_w, h), interpolation=cv2.INTER_AREA)
+        b = cv2.resize(_colourise_depth(dep), (int(round(dep.shape[1] * h / dep.shape[0])), h), interpolation=cv2.INTER_NEAREST)
+        rows.append(np.concatenate([a, b], axis=1))
+    img = np.concatenate(rows, axis=0)
+    ok, png = cv2.imencode(".png", cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+    atomic.write_bytes(path, png.tobytes())
+
+
+def _vicon_contact_sheet(path, probe_xyz_m, title):
+    """The pivot session has no Kinect frames: plot the probe marker's path instead."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    p = m_to_mm(probe_xyz_m[np.all(np.isfinite(probe_xyz_m), axis=1)])
+    fig, ax = plt.subplots(1, 2, figsize=(8, 4))
+    ax[0].plot(p[:, 0], p[:, 1], ".", ms=1)
+    ax[0].set(xlabel="x (mm)", ylabel="y (mm)", title=f"{title}: probe marker (top)", aspect="equal")
+    ax[1].plot(p[:, 0], p[:, 2], ".", ms=1)
+    ax[1].set(xlabel="x (mm)", ylabel="z (mm)", title="side", aspect="equal")
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(path).with_name(f".{Path(path).name}.tmp.png")
+    fig.savefig(tmp, dpi=80)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def run_session_job(session: str, mesh_paths, raw_dir, truth_dir, contact_sheet, seed: int, cfg: dict) -> dict:
+    """The Snakemake job: load the session's mesh (if any) and simulate it."""
+    from .meshes import load_mesh
+
+    spec = parse_session(session)
+    meshes_by_id = {}
+    if "object" in spec:
+        if len(mesh_paths) != 1:
+            raise ValueError(f"session {session}: expected the mesh of {spec['object']!r}")
+        meshes_by_id[spec["object"]] = load_mesh(mesh_paths[0])
+    return simulate_session(session, raw_dir, truth_dir, contact_sheet, seed, cfg, meshes_by_id)

@@ -1,0 +1,216 @@
+"""Vicon Nexus CSV export: writer and validating reader. docs/raw_formats.md describes the layout.
+
+A file holds up to two blocks, each introduced by its name and the capture rate::
+
+    Segments
+    100
+    ,,Kinect:Kinect,,,,,,Board:Board,,,,,
+    Frame,Sub Frame,RX,RY,RZ,TX,TY,TZ,RX,RY,RZ,TX,TY,TZ
+    ,,deg,deg,deg,mm,mm,mm,deg,deg,deg,mm,mm,mm
+    1200,0,12.1,...
+    <blank line>
+    Trajectories
+    100
+    ,,Kinect:K1,,,Kinect:K2,,,
+    Frame,Sub Frame,X,Y,Z,X,Y,Z
+    ,,mm,mm,mm,mm,mm,mm
+    1200,0,...
+
+Segment poses are ``T_subject_to_vcn`` given as Vicon helical angles (rotation vector, degrees)
+and a translation in mm; marker positions are in the Vicon world frame in mm. A blank cell is a
+gap (an occluded marker, an untracked segment). ``Frame`` is the Vicon's frame counter: frame
+``f`` was captured at ``f / rate`` seconds on the Vicon clock.
+"""
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import atomic
+from .geometry import m_to_mm, mm_to_m, pose_from_vicon_helical, vicon_helical_of
+
+SEGMENT_COLUMNS = ("RX", "RY", "RZ", "TX", "TY", "TZ")
+SEGMENT_UNITS = ("deg", "deg", "deg", "mm", "mm", "mm")
+
+
+class ViconFormatError(ValueError):
+    """A Vicon CSV that cannot be used; the message names the file and the line."""
+
+
+@dataclass
+class ViconLog:
+    """A parsed Vicon export. Poses and positions are in metres; gaps are NaN."""
+
+    path: Path
+    rate_hz: float
+    frames: np.ndarray                                     # (N,) int, Vicon frame counter
+    segments: dict = field(default_factory=dict)           # "Subject:Segment" -> (N, 4, 4) T_seg_to_vcn
+    markers: dict = field(default_factory=dict)            # "Subject:Marker" -> (N, 3)
+
+    @property
+    def times_s(self) -> np.ndarray:
+        """Capture time of each frame on the Vicon clock, seconds."""
+        return self.frames / self.rate_hz
+
+    def subjects(self) -> set:
+        return {k.split(":")[0] for k in list(self.segments) + list(self.markers)}
+
+    def segment(self, name: str) -> np.ndarray:
+        """Poses of one segment; ``name`` may be ``Subject:Segment`` or the subject alone."""
+        if name in self.segments:
+            return self.segments[name]
+        hits = [k for k in self.segments if k.split(":")[0] == name]
+        if len(hits) != 1:
+            raise ViconFormatError(f"{self.path}: no segment for subject {name!r} "
+                                   f"(segments: {sorted(self.segments)})")
+        return self.segments[hits[0]]
+
+    def subject_markers(self, subject: str) -> dict:
+        """``{marker name: (N, 3)}`` of one subject."""
+        out = {k.split(":", 1)[1]: v for k, v in self.markers.items() if k.split(":")[0] == subject}
+        if not out:
+            raise ViconFormatError(f"{self.path}: no markers for subject {subject!r} "
+                                   f"(subjects: {sorted(self.subjects())})")
+        return out
+
+
+# ------------------------------------------------------------------------------------- writer
+def _fmt(x: float, digits: int) -> str:
+    return "" if not np.isfinite(x) else f"{x:.{digits}f}"
+
+
+def write_vicon_csv(path, rate_hz: float, frames, segments: dict | None = None, markers: dict | None = None) -> Path:
+    """Write a Nexus-style export. ``segments``: name -> (N, 4, 4) poses in metres (NaN = gap);
+    ``markers``: "Subject:Marker" -> (N, 3) metres (NaN = gap)."""
+    frames = np.asarray(frames, dtype=np.int64)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    if segments:
+        names = list(segments)
+        w.writerow(["Segments"])
+        w.writerow([f"{rate_hz:g}"])
+        w.writerow(["", ""] + sum([[n] + [""] * 5 for n in names], []))
+        w.writerow(["Frame", "Sub Frame"] + list(SEGMENT_COLUMNS) * len(names))
+        w.writerow(["", ""] + list(SEGMENT_UNITS) * len(names))
+        cols = []
+        for n in names:
+            T = np.asarray(segments[n], dtype=np.float64)
+            ok = np.all(np.isfinite(T.reshape(len(T), -1)), axis=1)
+            hel = np.full((len(T), 3), np.nan)
+            t_mm = np.full((len(T), 3), np.nan)
+            if ok.any():
+                hel[ok], t_mm[ok] = vicon_helical_of(T[ok])
+            cols.append(np.concatenate([hel, t_mm], axis=1))
+        data = np.concatenate(cols, axis=1)
+        for f, row in zip(frames, data):
+            w.writerow([f, 0] + [_fmt(x, 6) if j % 6 < 3 else _fmt(x, 4) for j, x in enumerate(row)])
+        w.writerow([])
+    if markers:
+        names = list(markers)
+        w.writerow(["Trajectories"])
+        w.writerow([f"{rate_hz:g}"])
+        w.writerow(["", ""] + sum([[n, "", ""] for n in names], []))
+        w.writerow(["Frame", "Sub Frame"] + ["X", "Y", "Z"] * len(names))
+        w.writerow(["", ""] + ["mm"] * 3 * len(names))
+        data = np.concatenate([m_to_mm(markers[n]) for n in names], axis=1)
+        for f, row in zip(frames, data):
+            w.writerow([f, 0] + [_fmt(x, 4) for x in row])
+    return atomic.write_text(path, buf.getvalue())
+
+
+# ------------------------------------------------------------------------------------- reader
+def _parse_block(path: Path, lines: list, start: int):
+    """Parse one block from ``lines[start]`` (its title). Returns (title, rate, names, frames,
+    values (N, C), next line index)."""
+    def err(i, msg):
+        return ViconFormatError(f"{path}, line {i + 1}: {msg}")
+
+    title = lines[start][0].strip() if lines[start] else ""
+    if start + 4 >= len(lines):
+        raise err(start, f"block {title!r} is truncated before its data")
+    try:
+        rate = float(lines[start + 1][0])
+    except (ValueError, IndexError):
+        raise err(start + 1, "expected the capture rate (Hz)") from None
+    if not rate > 0:
+        raise err(start + 1, f"capture rate must be positive, got {rate}")
+    name_row, head, units = lines[start + 2], lines[start + 3], lines[start + 4]
+    if head[:2] != ["Frame", "Sub Frame"]:
+        raise err(start + 3, f"expected 'Frame,Sub Frame,...', got {','.join(head[:3])!r}")
+    width = 6 if title == "Segments" else 3
+    ncol = len(head) - 2
+    if ncol <= 0 or ncol % width:
+        raise err(start + 3, f"{ncol} value columns is not a multiple of {width}")
+    names = [name_row[2 + k * width].strip() if 2 + k * width < len(name_row) else "" for k in range(ncol // width)]
+    for k, n in enumerate(names):
+        if ":" not in n:
+            raise err(start + 2, f"column group {k + 1} has name {n!r}, expected 'Subject:Name'")
+    want_units = list(SEGMENT_UNITS) * len(names) if width == 6 else ["mm"] * ncol
+    if [u.strip() for u in units[2:2 + ncol]] != want_units:
+        raise err(start + 4, f"units must be {','.join(want_units[:width])} per group (millimetres, degrees)")
+    frames, rows = [], []
+    i = start + 5
+    while i < len(lines) and lines[i] and any(c.strip() for c in lines[i]):
+        row = lines[i]
+        if len(row) != ncol + 2:
+            raise err(i, f"{len(row)} cells, expected {ncol + 2} (truncated or malformed row)")
+        try:
+            frames.append(int(row[0]))
+            rows.append([float(c) if c.strip() else np.nan for c in row[2:]])
+        except ValueError:
+            raise err(i, "non-numeric cell") from None
+        i += 1
+    if not frames:
+        raise err(start + 5, f"block {title!r} has no data rows")
+    frames = np.array(frames, dtype=np.int64)
+    bad = np.nonzero(np.diff(frames) <= 0)[0]
+    if len(bad):
+        raise err(start + 5 + bad[0] + 1, f"frame numbers are not increasing ({frames[bad[0]]} then {frames[bad[0] + 1]})")
+    while i < len(lines) and (not lines[i] or not any(c.strip() for c in lines[i])):
+        i += 1
+    return title, rate, names, frames, np.array(rows, dtype=np.float64), i
+
+
+def read_vicon_csv(path, require_subjects=()) -> ViconLog:
+    """Read and validate a Nexus-style export; ``require_subjects`` must all be present."""
+    path = Path(path)
+    if not path.is_file():
+        raise ViconFormatError(f"{path}: Vicon CSV not found")
+    try:
+        lines = list(csv.reader(io.StringIO(path.read_text(encoding="utf-8-sig"))))
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise ViconFormatError(f"{path}: not a readable CSV ({exc})") from None
+    log, i = None, 0
+    while i < len(lines):
+        if not lines[i] or not any(c.strip() for c in lines[i]):
+            i += 1
+            continue
+        title = lines[i][0].strip()
+        if title not in ("Segments", "Trajectories"):
+            raise ViconFormatError(f"{path}, line {i + 1}: expected a 'Segments' or 'Trajectories' block, got {title!r}")
+        title, rate, names, frames, values, i = _parse_block(path, lines, i)
+        if log is None:
+            log = ViconLog(path, rate, frames)
+        elif rate != log.rate_hz or not np.array_equal(frames, log.frames):
+            raise ViconFormatError(f"{path}: block {title!r} has other frames or rate than the first block")
+        if title == "Segments":
+            for k, n in enumerate(names):
+                v = values[:, 6 * k:6 * k + 6]
+                T = np.full((len(frames), 4, 4), np.nan)
+                ok = np.all(np.isfinite(v), axis=1)
+                if ok.any():
+                    T[ok] = pose_from_vicon_helical(v[ok, :3], v[ok, 3:])
+                log.segments[n] = T
+        else:
+            for k, n in enumerate(names):
+                log.markers[n] = mm_to_m(values[:, 3 * k:3 * k + 3])
+    if log is None:
+        raise ViconFormatError(f"{path}: empty file")
+    missing = [s for s in require_subjects if s not in log.subjects()]
+    if missing:
+        raise ViconFormatError(f"{path}: subject(s) {missing} missing (present: {sorted(log.subjects())})")
+    return log

@@ -1,0 +1,169 @@
+"""The rig simulator: its raw logs read back with the parsers the calibration stages use, its
+noise and artefact models are present, and bad raw input gets clear errors."""
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from sixdof import geometry as g
+from sixdof import kinect, meshes, simulate, vicon
+from sixdof.camera import Intrinsics
+
+CFG = {"color_size": [320, 180], "fps": 30, "vicon_rate_hz": 100, "markers_per_object": 7, "marker_diameter_mm": 3,
+       "durations_s": {"stability": 0.3, "occlusion": 0.3, "interaction": 0.6, "objcal": 0.1,
+                       "depth_target": 0.1, "checkerboard": 0.5, "pivot": 2.0},
+       "depth_target_distances_m": [0.7, 1.4]}
+
+
+@pytest.fixture(scope="module")
+def sim(tmp_path_factory, data_dir):
+    root = tmp_path_factory.mktemp("sim")
+    mesh = {"lego": meshes.load_mesh(data_dir / "objects/lego/model.ply")}
+    for name in ("lego-interaction_hard", "lego-stability_near_1", "calib_pivot_0"):
+        simulate.simulate_session(name, root / "raw" / name, root / "truth" / name, root / f"{name}.png", 7, CFG, mesh)
+    return root
+
+
+def test_raw_logs_read_back(sim):
+    d = sim / "raw" / "lego-interaction_hard"
+    log = vicon.read_vicon_csv(d / "vicon.csv", require_subjects=["Kinect", "lego"])
+    assert log.rate_hz == 100 and len(log.frames) > 60
+    assert set(log.subject_markers("lego")) == {f"M{k}" for k in range(1, 8)}
+    rec = kinect.open_recording(d)
+    assert rec.n_frames("color") == rec.n_frames("depth") == 18
+    assert rec.color(0).shape == (180, 320, 3) and rec.depth_mm(0).dtype == np.uint16
+    assert rec.calibration.depth == simulate.DEPTH
+    assert rec.calibration.color == Intrinsics(1081.37, 1081.37, 959.5, 539.5, 1920, 1080).resized(320, 180)
+    assert np.all(np.diff(rec.times_s["color"]) > 0.02)
+    info = json.loads((d / "session.json").read_text())
+    assert info["scenario"] == "interaction" and info["object"] == "lego"
+    assert (sim / "lego-interaction_hard.png").stat().st_size > 1000   # contact sheet
+    pivot = vicon.read_vicon_csv(sim / "raw/calib_pivot_0/vicon.csv", require_subjects=["Board", "Probe"])
+    assert not (sim / "raw/calib_pivot_0/kinect").exists()
+    tip = pivot.markers["Probe:Tip"]
+    ok = np.isfinite(tip).all(axis=1)
+    truth = json.loads((sim / "truth/calib_pivot_0/truth.json").read_text())
+    # the probe marker stays on a 15 cm sphere around the corner
+    T_brd = pivot.segment("Board")[ok][0]
+    corner = g.transform_points(T_brd, np.array(truth["corners_brd_m"])[[0]])[0]
+    r = np.linalg.norm(tip[ok] - corner, axis=1)
+    assert abs(np.median(r) - simulate.PROBE_LENGTH_M) < 0.002
+
+
+def test_marker_gaps_are_gaps(sim):
+    log = vicon.read_vicon_csv(sim / "raw/lego-interaction_hard/vicon.csv")
+    m = np.stack(list(log.subject_markers("lego").values()))
+    assert np.isnan(m).any() and np.isfinite(m).mean() > 0.8
+
+
+def test_time_offset_is_applied(sim):
+    """The Vicon chain reproduces the true pose at t_kinect + delta, and not at t_kinect."""
+    d = sim / "raw" / "lego-interaction_hard"
+    truth = json.loads((sim / "truth/lego-interaction_hard/truth.json").read_text())
+    frames = np.load(sim / "truth/lego-interaction_hard/frames.npz")
+    log = vicon.read_vicon_csv(d / "vicon.csv")
+    t_k = kinect.open_recording(d).times_s["color"]
+    delta = truth["delta_s"]
+    assert abs(delta) > 0.005
+
+    def chain_error(shift):
+        err = []
+        seg_k, seg_o = log.segment("Kinect"), log.segment("lego")
+        ok = np.isfinite(seg_k[:, 0, 0]) & np.isfinite(seg_o[:, 0, 0])
+        t_v = log.times_s[ok]
+        Tk = g.interpolate_poses(t_v, seg_k[ok], t_k + shift)
+        To = g.interpolate_poses(t_v, seg_o[ok], t_k + shift)
+        T = g.inverse(np.array(truth["T_knt_to_kntm"])) @ g.inverse(Tk) @ To @ np.array(truth["T_obj_to_objm"])
+        err = np.linalg.norm(T[:, :3, 3] - frames["T_obj_to_knt"][:, :3, 3], axis=1)
+        return np.median(err)
+
+    assert chain_error(delta) < 0.003          # within Vicon noise and timestamp jitter
+    assert chain_error(0.0) > 3 * chain_error(delta)
+
+
+def test_marker_patches_are_badly_wrong(sim):
+    p = np.load(sim / "truth/lego-stability_near_1/frames.npz")["marker_patches"]
+    assert len(p) > 100
+    clean, raw = p[:, 4].astype(float), p[:, 5].astype(float)
+    both = (clean > 0) & (raw > 0)
+    rmse = np.sqrt(np.mean((raw[both] - clean[both]) ** 2))
+    assert rmse > 50.0                         # mm; the paper measured 139.8 mm
+    assert (raw[clean > 0] == 0).mean() > 0.1  # and holes
+
+
+def test_depth_noise_grows_with_distance():
+    rig = simulate.make_rig(3, (320, 180))
+    sensor = simulate.DepthSensor(rig)
+    rng = np.random.default_rng(0)
+    stds = []
+    for z in (0.8, 2.0):
+        plane = np.full(rig.calib.depth.shape, z, np.float32)
+        d_mm, _ = sensor.measure(plane, np.zeros((0, 3)), 0.0015, rng)
+        expected = g.m_to_mm(rig.depth_scale * z + rig.depth_offset_m)
+        centre = d_mm[150:270, 180:330].astype(float)
+        centre = centre[centre > 0]
+        stds.append(np.std(centre - expected))
+        assert abs(np.mean(centre) - expected) < 1.0   # the bias is the model's, unbiased noise
+    assert stds[1] > 2.5 * stds[0]
+
+
+def test_depth_bias_is_present():
+    rig = simulate.make_rig(3, (320, 180))
+    assert rig.depth_scale != 1.0 and rig.depth_offset_m != 0.0
+
+
+def test_vicon_static_noise_level(sim):
+    log = vicon.read_vicon_csv(sim / "raw/lego-stability_near_1/vicon.csv")
+    m = np.stack(list(log.subject_markers("Kinect").values()))  # (markers, N, 3), static
+    std_mm = np.nanstd(m, axis=1).mean() * 1000
+    assert 0.04 < std_mm < 0.2  # 0.15 mm per marker, ~0.09 mm per axis
+
+
+# ----------------------------------------------------------------------- bad raw input
+def copy_session(sim, tmp_path, name="lego-stability_near_1"):
+    dst = tmp_path / name
+    shutil.copytree(sim / "raw" / name, dst)
+    return dst
+
+
+def test_truncated_vicon_csv(sim, tmp_path):
+    d = copy_session(sim, tmp_path)
+    text = (d / "vicon.csv").read_text()
+    (d / "vicon.csv").write_text(text[: len(text) // 3])
+    with pytest.raises(vicon.ViconFormatError, match="vicon.csv.*(truncated|cells)"):
+        vicon.read_vicon_csv(d / "vicon.csv")
+
+
+def test_non_monotonic_timestamps(sim, tmp_path):
+    d = copy_session(sim, tmp_path)
+    lines = (d / "kinect/timestamps.csv").read_text().splitlines()
+    lines[2], lines[3] = lines[3], lines[2]
+    (d / "kinect/timestamps.csv").write_text("\n".join(lines) + "\n")
+    with pytest.raises(kinect.KinectFormatError, match="timestamps.csv"):
+        kinect.open_recording(d)
+
+
+def test_non_monotonic_vicon_frames(sim, tmp_path):
+    d = copy_session(sim, tmp_path)
+    lines = (d / "vicon.csv").read_text().splitlines()
+    lines[6], lines[7] = lines[7], lines[6]
+    (d / "vicon.csv").write_text("\n".join(lines) + "\n")
+    with pytest.raises(vicon.ViconFormatError, match="not increasing"):
+        vicon.read_vicon_csv(d / "vicon.csv")
+
+
+def test_missing_subject(sim):
+    with pytest.raises(vicon.ViconFormatError, match=r"subject\(s\) \['dragon'\] missing"):
+        vicon.read_vicon_csv(sim / "raw/lego-stability_near_1/vicon.csv", require_subjects=["Kinect", "dragon"])
+
+
+def test_unreadable_png(sim, tmp_path):
+    d = copy_session(sim, tmp_path)
+    (d / "kinect/depth/000002.png").write_bytes(b"\x89PNG\r\n\x1a\nbroken")
+    rec = kinect.open_recording(d)
+    with pytest.raises(kinect.KinectFormatError, match="000002.png"):
+        rec.depth_mm(2)
+    (d / "kinect/color/000001.png").unlink()
+    with pytest.raises(kinect.KinectFormatError, match="1 frames present|frames present"):
+        kinect.open_recording(d)

@@ -167,3 +167,37 @@ def test_unreadable_png(sim, tmp_path):
     (d / "kinect/color/000001.png").unlink()
     with pytest.raises(kinect.KinectFormatError, match="1 frames present|frames present"):
         kinect.open_recording(d)
+
+
+def test_deterministic_from_seed(tmp_path, data_dir):
+    mesh = {"lego": meshes.load_mesh(data_dir / "objects/lego/model.ply")}
+    cfg = {**CFG, "durations_s": {**CFG["durations_s"], "occlusion": 0.1}}
+    outs = []
+    for run in ("a", "b"):
+        simulate.simulate_session("lego-occlusion_v_30", tmp_path / run / "raw", tmp_path / run / "truth",
+                                  tmp_path / run / "c.png", 11, cfg, mesh)
+        outs.append(tmp_path / run)
+    for rel in ("raw/vicon.csv", "raw/kinect/timestamps.csv", "raw/kinect/color/000001.png",
+                "raw/kinect/depth/000001.png", "truth/truth.json"):
+        assert (outs[0] / rel).read_bytes() == (outs[1] / rel).read_bytes(), rel
+    simulate.simulate_session("lego-occlusion_v_30", tmp_path / "c" / "raw", tmp_path / "c" / "truth",
+                              tmp_path / "c" / "c.png", 12, cfg, mesh)
+    assert (tmp_path / "c/raw/vicon.csv").read_bytes() != (outs[0] / "raw/vicon.csv").read_bytes()
+
+
+def test_only_reports_read_the_truth():
+    """The hidden truth is written by the simulator and may be read by accuracy reports only."""
+    from conftest import ROOT
+
+    for smk in (ROOT / "rules").glob("*.smk"):
+        if "resources/truth" in smk.read_text():
+            assert smk.name in ("simulate.smk",) or "report" in smk.name, smk.name
+
+
+def test_session_names():
+    names = simulate.session_names(["lego"], ["stability_near_1", "interaction_hard"])
+    assert names == ["calib_pivot_0", "calib_pivot_1", "calib_pivot_2", "calib_pivot_3", "calib_checkerboard",
+                     "calib_depth_target", "lego-objcal", "lego-stability_near_1", "lego-interaction_hard"]
+    assert simulate.parse_session("lego-occlusion_h_45")["params"]["occlusion_percent"] == 45
+    with pytest.raises(ValueError):
+        simulate.parse_session("lego-occlusion_h_50")

@@ -274,7 +274,14 @@ class SessionMotion:
             self.static["knt"] = K
             pct = p["occlusion_percent"]
             if pct > 0:
-                w = float(mesh.extents.max())
+                # the percentage of the object's extent across the panel's edge: its height for a
+                # vertical occlusion (constant on the turntable), its largest horizontal extent
+                # over a turn for a horizontal one
+                v_rest = mesh.vertices @ self.T_rest[:3, :3].T
+                if p["orientation"] == "h":
+                    w = 2.0 * float(np.linalg.norm(v_rest[:, :2], axis=1).max())
+                else:
+                    w = float(np.ptp(v_rest[:, 2]))
                 z_obj = p["distance_m"]
                 z_pan = z_obj - 0.3
                 pw, ph = 0.6, 0.7
@@ -641,9 +648,13 @@ def _setup_renderer(r, rig, body, marker_radius_m):
         r.add_mesh("board_markers", scene.marker_spheres(transform_points(inverse(rig.T_pattern_to_brd), rig.board_markers), 0.0047))
         r.add_mesh("target", scene.plane_target())
         r.add_mesh("target_markers", scene.marker_spheres(rig.target_markers, 0.0047))
-    if body is not None and not r.has_mesh(body.id):
-        r.add_mesh(body.id, body.mesh)
-        r.add_mesh(body.id + "__markers", scene.marker_spheres(body.markers_obj, marker_radius_m))
+    if body is not None:  # re-added every session: the key may hold another session's object
+        r.add_mesh(_object_key(body), body.mesh)
+        r.add_mesh(_object_key(body) + "__markers", scene.marker_spheres(body.markers_obj, marker_radius_m))
+
+
+def _object_key(body) -> str:
+    return f"sim_object_{body.id}"
 
 
 def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, t_depth, rng, meshes_by_id, r, Light,
@@ -668,7 +679,7 @@ def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, 
     patch_rows = []
     sheet_color, sheet_depth = [], []
     pick = set(np.linspace(0, n - 1, min(n, 6)).round().astype(int).tolist())
-    key = body.id if body else ""
+    key = _object_key(body) if body else ""
     static = _constant_bodies(Pc, Pd)
     if "knt" not in static:  # a moving camera: nothing stands still in its images
         static = set()

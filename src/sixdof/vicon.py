@@ -69,6 +69,12 @@ class ViconLog:
                                    f"(segments: {sorted(self.segments)})")
         return self.segments[hits[0]]
 
+    def segment_at(self, name: str, query_s, max_gap_s: float | None = None):
+        """Poses of segment ``name`` at ``query_s`` (Vicon clock, s); see :func:`segment_at`. The
+        default ``max_gap_s`` tolerates one lost frame."""
+        gap = 2.0 / self.rate_hz if max_gap_s is None else max_gap_s
+        return segment_at(self.times_s, self.segment(name), query_s, gap)
+
     def subject_markers(self, subject: str) -> dict:
         """``{marker name: (N, 3)}`` of one subject."""
         out = {k.split(":", 1)[1]: v for k, v in self.markers.items() if k.split(":")[0] == subject}
@@ -214,3 +220,30 @@ def read_vicon_csv(path, require_subjects=()) -> ViconLog:
     if missing:
         raise ViconFormatError(f"{path}: subject(s) {missing} missing (present: {sorted(log.subjects())})")
     return log
+
+
+def segment_at(times_s, poses, query_s, max_gap_s: float):
+    """Segment poses at arbitrary times from samples with gaps (NaN poses).
+
+    Interpolates (SLERP + linear, :func:`sixdof.geometry.interpolate_poses`) between the two valid
+    samples that bracket each query. A query is invalid, and gets NaN, when it lies outside the
+    valid samples or its bracketing samples are more than ``max_gap_s`` apart: gaps are flagged,
+    never bridged. Returns ``(poses (Q, 4, 4), valid (Q,))``."""
+    from .geometry import interpolate_poses
+
+    times_s = np.asarray(times_s, dtype=np.float64)
+    poses = np.asarray(poses, dtype=np.float64)
+    q = np.atleast_1d(np.asarray(query_s, dtype=np.float64))
+    ok = np.all(np.isfinite(poses.reshape(len(poses), -1)), axis=1)
+    t, P = times_s[ok], poses[ok]
+    out = np.full((len(q), 4, 4), np.nan)
+    if len(t) < 2:
+        return out, np.zeros(len(q), bool)
+    j = np.searchsorted(t, q, side="right")
+    inside = (j > 0) & (j < len(t)) | (q == t[-1])
+    j = np.clip(j, 1, len(t) - 1)
+    gap = t[j] - t[j - 1]
+    valid = inside & (gap <= max_gap_s + 1e-9)
+    if valid.any():
+        out[valid] = interpolate_poses(t, P, q[valid])
+    return out, valid

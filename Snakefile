@@ -11,6 +11,8 @@ configfile: "config.yaml"
 include: "rules/common.smk"
 include: "rules/objects.smk"
 include: "rules/simulate.smk"
+include: "rules/calibration.smk"
+include: "rules/ground_truth.smk"
 
 
 rule all:
@@ -18,3 +20,6 @@ rule all:
     input:
         rules.objects.input,
         rules.simulate.input,
+        rules.calibration.input,
+        rules.ground_truth.input,
+        rules.accuracy.input,

@@ -38,7 +38,9 @@ def object_seed(name):
 
 
 # ------------------------------------------------------------------------ capture sessions
-from sixdof.scenarios import sequence_names
+from pathlib import Path
+
+from sixdof.scenarios import SEQUENCE_PATTERN, sequence_names
 from sixdof.simulate import session_names
 
 SEQUENCES = sequence_names(config["capture"]["scenarios"])
@@ -52,3 +54,29 @@ def session_objects(wildcards):
     """Mesh files a session needs (its object, if any)."""
     obj = wildcards.session.partition("-")[0]
     return [OBJECTS.loc[obj, "mesh_path"]] if obj in OBJECTS.index else []
+
+
+wildcard_constraints:
+    sequence=SEQUENCE_PATTERN,
+
+
+def raw_session(wildcards):
+    """The raw folder of one capture session (simulated or real)."""
+    return f"{RAW_DIR}/{wildcards.session}"
+
+
+def object_calibration_inputs(wildcards):
+    """Inputs of one object's calibration; the manual adjustment file only when it exists."""
+    obj = wildcards.object
+    inputs = {
+        "raw": f"{RAW_DIR}/{obj}-objcal",
+        "checked": f"results/ingest/{obj}-objcal.json",
+        "mesh": OBJECTS.loc[obj, "mesh_path"],
+        "kinect": "results/calibration/kinect.json",
+        "sync": "results/calibration/sync.json",
+        "depth": "results/calibration/depth_correction.json",
+    }
+    manual = Path(config["calibration"]["manual_adjustments_dir"]) / f"{obj}.yaml"
+    if manual.is_file():
+        inputs["manual"] = str(manual)
+    return inputs

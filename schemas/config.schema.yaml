@@ -110,3 +110,27 @@ properties:
         default: {}
         description: Overrides of the sensor-model constants (sixdof.simulate.SENSOR_DEFAULTS).
         additionalProperties: {type: number}
+  calibration:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      sync_search_s:
+        type: number
+        exclusiveMinimum: 0
+        default: 0.5
+        description: Half-width of the window searched for the Vicon-Kinect time offset (s).
+      gt_max_gap_frames:
+        type: integer
+        minimum: 1
+        default: 2
+        description: A ground-truth frame is flagged invalid when its bracketing Vicon samples are more than this many Vicon frames apart.
+      manual_adjustments_dir:
+        type: string
+        default: data/manual_adjustments
+        description: Folder of optional per-object manual adjustments (<object>.yaml with rotation_deg, translation_mm).
+      objcal_model_points:
+        type: integer
+        minimum: 500
+        default: 3000
+        description: Mesh surface samples used by the object-calibration ICP.

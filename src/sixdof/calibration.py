@@ -112,11 +112,32 @@ def solve_pnp(points_3d, points_2d, K, dist=None):
 
 
 def detect_checkerboard(rgb, inner_corners):
-    """Sub-pixel inner corners of a checkerboard (OpenCV's sector-based detector), row-major
-    (N, 2) in pixels, or None when the board is not found."""
+    """Sub-pixel inner corners of a checkerboard, row-major (N, 2) in pixels, ordered from the
+    pattern's first inner corner, or None when the board is not found.
+
+    OpenCV's detector may return the grid rotated by 180 degrees. The printed pattern (one even
+    and one odd count of squares) has a black square diagonally outside its first inner corner
+    (sixdof.scene.checkerboard), so the order is flipped when that square is light."""
     gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
-    ok, c = cv2.findChessboardCornersSB(gray, tuple(inner_corners), flags=cv2.CALIB_CB_ACCURACY)
-    return c.reshape(-1, 2).astype(np.float64) if ok else None
+    ok, c = cv2.findChessboardCornersSB(gray, tuple(inner_corners))
+    if not ok:
+        return None
+    c = c.reshape(-1, 2).astype(np.float64)
+    nc = inner_corners[0]
+    c = cv2.cornerSubPix(gray, c.astype(np.float32).reshape(-1, 1, 2), (5, 5), (-1, -1),
+                         (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 40, 1e-3)).reshape(-1, 2).astype(np.float64)
+
+    def outer_square_level(corners):
+        p = corners[0] + 0.5 * (corners[0] - corners[1]) + 0.5 * (corners[0] - corners[nc])
+        u, v = int(round(p[0])), int(round(p[1]))
+        if not (0 <= v < gray.shape[0] and 0 <= u < gray.shape[1]):
+            return np.nan
+        return float(np.median(gray[max(0, v - 1):v + 2, max(0, u - 1):u + 2]))
+
+    first, last = outer_square_level(c), outer_square_level(c[::-1])
+    if np.isfinite(first) and np.isfinite(last) and first > last:
+        c = c[::-1].copy()
+    return c
 
 
 # ------------------------------------------------------------------------ depth correction

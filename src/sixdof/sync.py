@@ -17,7 +17,7 @@ from .geometry import inverse, transform_points
 
 def corners_in_kntm(log, t_vicon_s, T_pattern_to_brd, corners_pattern):
     """Board corners in the Kinect marker frame at Vicon times: ``(F, M, 3)`` and valid ``(F,)``."""
-    T_k, ok_k = log.segment_at("Kinect", t_vicon_s)
+    T_k, ok_k = log.segment_at("Kinect", t_vicon_s, average_if_static=True)
     T_b, ok_b = log.segment_at("Board", t_vicon_s)
     ok = ok_k & ok_b
     X = np.full((len(t_vicon_s), len(corners_pattern), 3), np.nan)

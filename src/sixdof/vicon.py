@@ -69,11 +69,45 @@ class ViconLog:
                                    f"(segments: {sorted(self.segments)})")
         return self.segments[hits[0]]
 
-    def segment_at(self, name: str, query_s, max_gap_s: float | None = None):
+    def segment_at(self, name: str, query_s, max_gap_s: float | None = None, average_if_static: bool = False):
         """Poses of segment ``name`` at ``query_s`` (Vicon clock, s); see :func:`segment_at`. The
-        default ``max_gap_s`` tolerates one lost frame."""
+        default ``max_gap_s`` tolerates one lost frame.
+
+        With ``average_if_static``, a body that did not move during the recording (see
+        :meth:`static_pose`) gets its averaged pose at every query inside the recording: its
+        per-frame marker noise, amplified by the lever arm to the scene, then drops by the square
+        root of the number of frames."""
         gap = 2.0 / self.rate_hz if max_gap_s is None else max_gap_s
+        if average_if_static:
+            T = self.static_pose(name)
+            if T is not None:
+                q = np.atleast_1d(np.asarray(query_s, dtype=np.float64))
+                inside = (q >= self.times_s[0]) & (q <= self.times_s[-1])
+                out = np.full((len(q), 4, 4), np.nan)
+                out[inside] = T
+                return out, inside
         return segment_at(self.times_s, self.segment(name), query_s, gap)
+
+    def static_pose(self, name: str, tol_m: float = 0.005, tol_deg: float = 0.5):
+        """The mean pose (chordal mean rotation, mean translation) of a segment that stayed still:
+        95 % of its samples within ``tol_m`` and ``tol_deg`` of the mean; None when it moved."""
+        from scipy.spatial.transform import Rotation
+
+        T = self.segment(name)
+        T = T[np.all(np.isfinite(T.reshape(len(T), -1)), axis=1)]
+        if len(T) < 10:
+            return None
+        R = Rotation.from_matrix(T[:, :3, :3])
+        R_mean = R.mean()
+        t_mean = T[:, :3, 3].mean(axis=0)
+        dt = np.linalg.norm(T[:, :3, 3] - t_mean, axis=1)
+        dr = np.rad2deg((R_mean.inv() * R).magnitude())
+        if np.percentile(dt, 95) > tol_m or np.percentile(dr, 95) > tol_deg:
+            return None
+        out = np.eye(4)
+        out[:3, :3] = R_mean.as_matrix()
+        out[:3, 3] = t_mean
+        return out
 
     def subject_markers(self, subject: str) -> dict:
         """``{marker name: (N, 3)}`` of one subject."""

@@ -1,0 +1,85 @@
+"""Accuracy of the recovered ground truth against the simulator's hidden truth (the only reader of
+``resources/truth``; skipped for real recordings). Errors: translation L2 in mm and geodesic
+rotation angle in degrees (:mod:`sixdof.metrics`)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import atomic
+from .geometry import inverse, m_to_mm
+from .ground_truth import read_poses
+from .metrics import pose_errors
+from .scenarios import parse_sequence
+
+TARGETS = {"time_offset_ms": 1.0, "kinect_mm": 1.0, "kinect_deg": 0.1, "object_mm": 1.5, "object_deg": 0.3,
+           "static_gt_mm": 1.5, "static_gt_deg": 0.3}
+
+
+def _j(p):
+    return json.loads(Path(p).read_text())
+
+
+def accuracy_report(truth_root, sync_json, kinect_json, pivot_json, depth_json, objcal_jsons: dict,
+                    gt_tables: dict, out_csv, out_md) -> pd.DataFrame:
+    """``objcal_jsons``: object -> calibration JSON; ``gt_tables``: (object, sequence) -> table."""
+    truth_root = Path(truth_root)
+    rig = _j(truth_root / "calib_checkerboard" / "truth.json")
+    rows = []
+
+    def add(quantity, scope, value, unit, target=None):
+        rows.append({"quantity": quantity, "scope": scope, "value": float(value), "unit": unit,
+                     "target": target, "met": None if target is None else bool(value <= target)})
+
+    add("time offset error", "rig", abs(_j(sync_json)["delta_s"] - rig["delta_s"]) * 1e3, "ms", TARGETS["time_offset_ms"])
+    T_true = inverse(np.array(rig["T_knt_to_kntm"]))
+    t_mm, r_deg = pose_errors(np.array(_j(kinect_json)["T_kntm_to_knt"]), T_true)
+    add("Kinect calibration error", "rig", t_mm, "mm", TARGETS["kinect_mm"])
+    add("Kinect calibration error", "rig", r_deg, "deg", TARGETS["kinect_deg"])
+    add("Kinect reprojection RMSE", "rig", _j(kinect_json)["reprojection_rmse_px"], "px")
+    piv = _j(pivot_json)
+    add("pivot radius error (mean)", "rig", piv["mean_radius_error_mm"], "mm")
+    corners_true = np.array(rig["corners_brd_m"])
+    for c in piv["corners"]:
+        add("pivot corner position error", f"corner {c['corner_index']}",
+            m_to_mm(np.linalg.norm(np.array(c["corner_brd_m"]) - corners_true[c["corner_index"]])), "mm")
+    dc = _j(depth_json)
+    for z in (0.8, 1.5):  # residual bias after correction at typical distances
+        measured = rig["depth_scale"] * z + rig["depth_offset_m"]
+        add("depth error after correction", f"at {z} m", m_to_mm(abs(dc["scale"] * measured + dc["offset_m"] - z)), "mm")
+        add("depth error without correction", f"at {z} m", m_to_mm(abs(measured - z)), "mm")
+    for obj, p in objcal_jsons.items():
+        tr = _j(truth_root / f"{obj}-objcal" / "truth.json")
+        t_mm, r_deg = pose_errors(np.array(_j(p)["T_obj_to_objm"]), np.array(tr["T_obj_to_objm"]))
+        add("object calibration error", obj, t_mm, "mm", TARGETS["object_mm"])
+        add("object calibration error", obj, r_deg, "deg", TARGETS["object_deg"])
+    per_scenario = {}
+    for (obj, seq), p in gt_tables.items():
+        _, _, est, valid = read_poses(p)
+        true = np.load(truth_root / f"{obj}-{seq}" / "frames.npz")["T_obj_to_knt"]
+        t_mm, r_deg = pose_errors(est[valid], true[valid])
+        sc = parse_sequence(seq)["scenario"]
+        per_scenario.setdefault(sc, []).append((t_mm, r_deg, valid.size, valid.sum()))
+    for sc, parts in per_scenario.items():
+        t_all = np.concatenate([a for a, _, _, _ in parts])
+        r_all = np.concatenate([b for _, b, _, _ in parts])
+        static = sc == "stability"
+        add("per-frame GT error, median", sc, np.median(t_all), "mm", TARGETS["static_gt_mm"] if static else None)
+        add("per-frame GT error, median", sc, np.median(r_all), "deg", TARGETS["static_gt_deg"] if static else None)
+        add("per-frame GT error, p95", sc, np.percentile(t_all, 95), "mm")
+        add("per-frame GT error, p95", sc, np.percentile(r_all, 95), "deg")
+        add("frames flagged invalid", sc, 100.0 * (1 - sum(v for *_, v in parts) / sum(n for *_, n, _ in parts)), "%")
+    df = pd.DataFrame(rows)
+    atomic.write_text(out_csv, df.to_csv(index=False))
+    md = ["# Ground-truth accuracy on the simulated rig", "",
+          "Errors of every estimated quantity against the simulator's hidden truth.", "",
+          "| quantity | scope | value | unit | target | met |", "|---|---|---:|---|---:|---|"]
+    for r in rows:
+        tgt = "" if r["target"] is None else f"{r['target']:g}"
+        met = "" if r["met"] is None else ("yes" if r["met"] else "**no**")
+        md.append(f"| {r['quantity']} | {r['scope']} | {r['value']:.3f} | {r['unit']} | {tgt} | {met} |")
+    atomic.write_text(out_md, "\n".join(md) + "\n")
+    return df

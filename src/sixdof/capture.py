@@ -1,0 +1,338 @@
+"""The capture stages: raw logs in, calibration results out (one JSON per estimated quantity, with
+its residuals). Each function is one Snakemake job; the estimators are in
+:mod:`sixdof.calibration` and :mod:`sixdof.sync`.
+
+Frames: ``vcn`` Vicon world, ``kntm`` Kinect marker body, ``knt`` Kinect colour camera, ``dpt``
+Kinect depth camera, ``brd`` board marker body, ``pattern`` the printed checkerboard, ``objm`` object
+marker body, ``obj`` mesh. All chains follow the paper:
+``T_obj_to_knt = T_kntm_to_knt @ inv(T_kntm_to_vcn) @ T_objm_to_vcn @ T_obj_to_objm``.
+"""
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import cv2
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from . import atomic, kinect, vicon
+from .calibration import (CalibrationError, apply_depth_correction, board_from_corners, detect_checkerboard,
+                          fit_depth_correction, fit_sphere, icp_global, icp_point_to_plane, solve_pnp)
+from .camera import depth_mm_to_m, depth_to_points, normalized_rays, project
+from .geometry import inverse, m_to_mm, mm_to_m, pose_from_euler, transform_points
+
+log = logging.getLogger("sixdof.capture")
+
+
+def _session_info(session_dir) -> dict:
+    p = Path(session_dir) / "session.json"
+    try:
+        return json.loads(p.read_text())
+    except FileNotFoundError:
+        raise CalibrationError(f"{p}: session description not found") from None
+    except json.JSONDecodeError as exc:
+        raise CalibrationError(f"{p}: not valid JSON ({exc})") from None
+
+
+def _load_json(path) -> dict:
+    return json.loads(Path(path).read_text())
+
+
+def _pose(d) -> np.ndarray:
+    return np.array(d, dtype=np.float64)
+
+
+# ------------------------------------------------------------------------------- ingest
+def ingest_session(session_dir, out_json) -> dict:
+    """Parse and validate every raw file of a session; write a summary (frames, gaps, rates)."""
+    session_dir = Path(session_dir)
+    info = _session_info(session_dir)
+    subjects = {"pivot": ["Board", "Probe"], "checkerboard": ["Kinect", "Board"], "depth_target": ["Kinect", "Target"]}
+    need = subjects.get(info["kind"], ["Kinect", info.get("object", "")])
+    vl = vicon.read_vicon_csv(session_dir / "vicon.csv", require_subjects=need)
+    summary = {"session": info["session"], "kind": info["kind"], "vicon_rate_hz": vl.rate_hz,
+               "vicon_frames": int(len(vl.frames)), "vicon_duration_s": float(vl.times_s[-1] - vl.times_s[0]),
+               "segment_valid_fraction": {k: float(np.isfinite(v[:, 0, 0]).mean()) for k, v in vl.segments.items()},
+               "marker_gap_fraction": {k: float(np.isnan(v[:, 0]).mean()) for k, v in vl.markers.items()}}
+    if (session_dir / "kinect").exists():
+        rec = kinect.open_recording(session_dir)
+        for i in range(rec.n_frames("color")):
+            rec.color(i)
+            rec.depth_mm(i)
+        t = rec.times_s["color"]
+        summary.update({"kinect_frames": rec.n_frames("color"), "kinect_fps": float(1.0 / np.median(np.diff(t))) if len(t) > 1 else None,
+                        "color_depth_lag_ms": float(np.median(rec.times_s["depth"] - t) * 1e3)})
+    atomic.write_json(out_json, summary)
+    return summary
+
+
+# -------------------------------------------------------------------------------- pivot
+def pivot_calibration(pivot_dirs, out_json) -> dict:
+    """Per pivot session: probe-marker positions in the (static) board frame, a robust sphere fit
+    whose centre is the corner; then the printed pattern placed in the board frame from the
+    calibrated corners."""
+    corners, rows, board = [], [], None
+    for d in pivot_dirs:
+        info = _session_info(d)
+        vl = vicon.read_vicon_csv(Path(d) / "vicon.csv", require_subjects=["Board", "Probe"])
+        T_b = vl.segment("Board")
+        tip = vl.markers["Probe:Tip"]
+        ok = np.isfinite(T_b[:, 0, 0]) & np.isfinite(tip[:, 0])
+        if ok.sum() < 10:
+            raise CalibrationError(f"{d}: only {ok.sum()} frames with both the board and the probe tracked")
+        p_brd = np.einsum("nji,nj->ni", T_b[ok, :3, :3], tip[ok] - T_b[ok, :3, 3])  # inv(T_b) applied
+        try:
+            fit = fit_sphere(p_brd)
+        except CalibrationError as exc:
+            raise CalibrationError(f"{d}: {exc}") from None
+        L = info["probe"]["length_m"]
+        board = info["board"]
+        corners.append((info["corner_index"], fit["centre"]))
+        rows.append({"session": info["session"], "corner_index": info["corner_index"],
+                     "corner_brd_m": fit["centre"].tolist(), "radius_m": fit["radius"],
+                     "radius_error_mm": float(m_to_mm(abs(fit["radius"] - L))), "fit_rms_mm": float(m_to_mm(fit["rms"])),
+                     "n_inliers": fit["n_inliers"], "n_points": fit["n_points"]})
+    nc, nr = board["inner_corners"]
+    s = board["square_m"]
+    grid = np.array([[(k % nc) * s, (k // nc) * s, 0.0] for k in range(nc * nr)])
+    idx = [c for c, _ in corners]
+    T, rms = board_from_corners(grid[idx], np.stack([c for _, c in corners]))
+    out = {"corners": rows, "T_pattern_to_brd": T.tolist(), "board_fit_rms_mm": float(m_to_mm(rms)),
+           "mean_radius_error_mm": float(np.mean([r["radius_error_mm"] for r in rows])),
+           "board": board, "corners_pattern_m": grid.tolist()}
+    atomic.write_json(out_json, out)
+    return out
+
+
+# ------------------------------------------------------------------------ board corners
+def detect_board_corners(session_dir, out_npz, min_frames: int = 10) -> dict:
+    """Checkerboard corners in every colour frame of the board session (sub-pixel)."""
+    info = _session_info(session_dir)
+    rec = kinect.open_recording(session_dir)
+    inner = tuple(info["board"]["inner_corners"])
+    n = rec.n_frames("color")
+    px = np.full((n, inner[0] * inner[1], 2), np.nan)
+    found = np.zeros(n, bool)
+    for i in range(n):
+        c = detect_checkerboard(rec.color(i), inner)
+        if c is not None:
+            px[i], found[i] = c, True
+    if found.sum() < min_frames:
+        raise CalibrationError(f"{session_dir}: the board was detected in {found.sum()} of {n} colour frames "
+                               f"(need {min_frames})")
+    with atomic.atomic_path(out_npz) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, corners_px=px, found=found, t_kinect_s=rec.times_s["color"])
+    return {"frames": n, "detected": int(found.sum())}
+
+
+def _board_inputs(corners_npz, pivot_json, session_dir):
+    d = np.load(corners_npz)
+    piv = _load_json(pivot_json)
+    found = d["found"]
+    vl = vicon.read_vicon_csv(Path(session_dir) / "vicon.csv", require_subjects=["Kinect", "Board"])
+    calib = kinect.read_calibration(Path(session_dir) / "kinect" / "calibration.json")
+    return (d["t_kinect_s"][found], d["corners_px"][found], vl, _pose(piv["T_pattern_to_brd"]),
+            np.array(piv["corners_pattern_m"]), calib)
+
+
+def synchronisation(corners_npz, pivot_json, session_dir, out_json, search_s: float = 0.5) -> dict:
+    from .sync import find_offset
+
+    t_k, px, vl, T_pat, grid, calib = _board_inputs(corners_npz, pivot_json, session_dir)
+    res = find_offset(t_k, px, vl, T_pat, grid, calib.color, search_s=search_s)
+    res["n_frames"] = int(len(t_k))
+    atomic.write_json(out_json, res)
+    return res
+
+
+def kinect_calibration(corners_npz, pivot_json, sync_json, session_dir, out_json) -> dict:
+    """``T_kntm_to_knt`` by PnP over all board frames at the synchronised times, refined by
+    Levenberg-Marquardt; reports the reprojection RMSE."""
+    from .sync import corners_in_kntm
+
+    t_k, px, vl, T_pat, grid, calib = _board_inputs(corners_npz, pivot_json, session_dir)
+    delta = _load_json(sync_json)["delta_s"]
+    X, ok = corners_in_kntm(vl, t_k + delta, T_pat, grid)
+    T, rmse, res = solve_pnp(X[ok].reshape(-1, 3), px[ok].reshape(-1, 2), calib.color.K, calib.color.dist)
+    out = {"T_kntm_to_knt": T.tolist(), "reprojection_rmse_px": rmse,
+           "reprojection_p95_px": float(np.percentile(res, 95)), "n_frames": int(ok.sum()),
+           "n_points": int(len(res)), "delta_s": delta}
+    atomic.write_json(out_json, out)
+    return out
+
+
+# --------------------------------------------------------------------- the Vicon chains
+class Chain:
+    """The rig's calibrated chain for one session: poses of a marker body in the colour camera."""
+
+    def __init__(self, session_dir, kinect_json, sync_json):
+        self.dir = Path(session_dir)
+        self.info = _session_info(session_dir)
+        self.log = vicon.read_vicon_csv(self.dir / "vicon.csv", require_subjects=["Kinect"])
+        self.T_kntm_to_knt = _pose(_load_json(kinect_json)["T_kntm_to_knt"])
+        self.delta = _load_json(sync_json)["delta_s"]
+
+    def body_to_knt(self, subject: str, t_kinect_s, max_gap_s=None):
+        """``T_body_to_knt`` at Kinect times, with validity (both bodies tracked around t)."""
+        t = np.asarray(t_kinect_s) + self.delta
+        T_k, ok_k = self.log.segment_at("Kinect", t, max_gap_s, average_if_static=True)
+        T_b, ok_b = self.log.segment_at(subject, t, max_gap_s)
+        ok = ok_k & ok_b
+        out = np.full((len(t), 4, 4), np.nan)
+        if ok.any():
+            out[ok] = self.T_kntm_to_knt @ inverse(T_k[ok]) @ T_b[ok]
+        return out, ok
+
+
+# --------------------------------------------------------------------- depth correction
+def depth_correction(session_dir, kinect_json, sync_json, out_json, edge_margin_m: float = 0.04) -> dict:
+    """Fit :math:`z = a z_m + b` on the planar target (its face is the plane z = 0 of the
+    ``Target`` subject, of half-size given by its markers), seen at several distances."""
+    ch = Chain(session_dir, kinect_json, sync_json)
+    rec = kinect.open_recording(session_dir)
+    calib = rec.calibration
+    half = np.abs(np.array(ch.info["target_markers_m"]))[:, :2].max() - edge_margin_m
+    T_t2c, ok = ch.body_to_knt("Target", rec.times_s["depth"])
+    rays = normalized_rays(calib.depth)
+    ray3 = np.concatenate([rays, np.ones(rays.shape[:2] + (1,))], axis=-1)
+    T_c2d = inverse(calib.T_depth_to_color)
+    zm_all, zt_all = [], []
+    for i in np.nonzero(ok)[0]:
+        T = T_c2d @ T_t2c[i]                        # target face -> depth camera
+        n, p0 = T[:3, 2], T[:3, 3]
+        denom = ray3 @ n
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z_true = (p0 @ n) / denom
+        hit = ray3 * z_true[..., None]
+        local = (hit - p0) @ T[:3, :3]                # in the target frame
+        on = (np.abs(local[..., 0]) < half) & (np.abs(local[..., 1]) < half) & (z_true > 0)
+        zm = depth_mm_to_m(rec.depth_mm(i))
+        sel = on & (zm > 0) & (np.abs(zm - z_true) < 0.05)
+        zm_all.append(zm[sel])
+        zt_all.append(z_true[sel])
+    if not zm_all:
+        raise CalibrationError(f"{session_dir}: no depth frame with the target tracked")
+    fit = fit_depth_correction(np.concatenate(zm_all), np.concatenate(zt_all))
+    zt = np.concatenate(zt_all)
+    fit.update({"rms_mm": float(m_to_mm(fit.pop("rms_m"))), "distance_range_m": [float(zt.min()), float(zt.max())],
+                "n_frames": int(ok.sum())})
+    atomic.write_json(out_json, fit)
+    return fit
+
+
+# --------------------------------------------------------------------- object calibration
+def _cube_rotations():
+    """The 24 rotations of the cube group (axis-aligned orientations)."""
+    return list(Rotation.create_group("O").as_matrix())
+
+
+def object_points(rec, chain, subject, i, calib, correction, diameter_m, marker_window_px=6):
+    """Observed object points (colour camera frame) in depth frame ``i``: inside a sphere around
+    the marker body, minus the support plane and the pixels near markers."""
+    T_objm_knt, ok = chain.body_to_knt(subject, rec.times_s["depth"][i:i + 1])
+    if not ok[0]:
+        return None, None
+    d = apply_depth_correction(depth_mm_to_m(rec.depth_mm(i)), correction)
+    # blank the retro-reflective marker patches: the markers' positions come from the Vicon
+    t_v = rec.times_s["depth"][i] + chain.delta
+    k = int(np.argmin(np.abs(chain.log.times_s - t_v)))
+    T_kntm = chain.log.segment("Kinect")[k]
+    mk = [m[k] for m in chain.log.subject_markers(subject).values() if np.isfinite(m[k, 0])]
+    if mk and np.isfinite(T_kntm[0, 0]):
+        T_vcn_to_dpt = inverse(calib.T_depth_to_color) @ chain.T_kntm_to_knt @ inverse(T_kntm)
+        uv, _ = project(transform_points(T_vcn_to_dpt, np.stack(mk)), calib.depth)
+        w = marker_window_px
+        for u, v in uv[np.isfinite(uv).all(axis=1)]:
+            u0, v0 = max(0, int(u) - w), max(0, int(v) - w)
+            d[v0:int(v) + w + 1, u0:int(u) + w + 1] = 0
+    pts_d, _ = depth_to_points(d, calib.depth)
+    pts = transform_points(calib.T_depth_to_color, pts_d)
+    c = T_objm_knt[0][:3, 3]
+    r = np.linalg.norm(pts - c, axis=1)
+    inner, ring = pts[r < 0.6 * diameter_m], pts[(r > 0.6 * diameter_m) & (r < 1.2 * diameter_m)]
+    if len(ring) > 50:  # remove the supporting plane (table), fitted on the ring around the object
+        pl = ring - ring.mean(axis=0)
+        nrm = np.linalg.svd(pl, full_matrices=False)[2][-1]
+        dist = np.abs((ring - ring.mean(axis=0)) @ nrm)
+        if np.median(dist) < 0.005:
+            inner = inner[np.abs((inner - ring.mean(axis=0)) @ nrm) > 0.008]
+    return T_objm_knt[0], inner
+
+
+def object_calibration(objcal_dir, mesh_path, kinect_json, sync_json, depth_json, manual_path, out_json,
+                       overlay_png, object_id: str, n_model_points: int = 3000, seed: int = 0) -> dict:
+    """``T_obj_to_objm``: the marker centroid (objm origin) against the vertex centroid (obj
+    origin), a rough orientation chosen among candidates by ICP, point-to-plane ICP on all the
+    object-calibration frames, then an optional manual adjustment (``manual_path``, YAML with
+    ``rotation_deg`` and ``translation_mm`` applied in the mesh frame)."""
+    from . import meshes
+
+    mesh = meshes.load_mesh(mesh_path)
+    diameter = meshes.diameter_m(mesh.vertices)
+    pts, nrm = meshes.sample_surface(mesh, n_model_points, seed=seed)
+    chain = Chain(objcal_dir, kinect_json, sync_json)
+    rec = kinect.open_recording(objcal_dir)
+    calib = rec.calibration
+    correction = _load_json(depth_json)
+    views = []
+    for i in range(rec.n_frames("depth")):
+        T, q = object_points(rec, chain, object_id, i, calib, correction, diameter)
+        if T is not None and len(q) > 50:
+            views.append((T, q[:: max(1, len(q) // 1500)]))
+    if len(views) < 2:
+        raise CalibrationError(f"{objcal_dir}: {len(views)} usable object-calibration frames (need 2)")
+    rng = np.random.default_rng(seed)
+    rotations = _cube_rotations() + list(Rotation.random(24, rng=rng).as_matrix())
+    coarse = views[:: max(1, len(views) // 6)]
+    T0, info0 = icp_global(pts, nrm, coarse, np.eye(4), rotations, max_dist_m=0.03)
+    T, info = icp_point_to_plane(pts, nrm, views, T0, max_dist_m=0.01, n_iter=50)
+    manual = {"rotation_deg": [0.0, 0.0, 0.0], "translation_mm": [0.0, 0.0, 0.0]}
+    if manual_path:
+        import yaml
+
+        try:
+            manual.update(yaml.safe_load(Path(manual_path).read_text()) or {})
+        except yaml.YAMLError as exc:
+            raise CalibrationError(f"{manual_path}: not valid YAML ({exc})") from None
+        T = T @ pose_from_euler(manual["rotation_deg"], mm_to_m(manual["translation_mm"]), degrees=True)
+    out = {"object": object_id, "T_obj_to_objm": T.tolist(), "icp_rms_mm": float(m_to_mm(info["rms_m"])),
+           "icp_matched_points": info["n_matched"], "icp_iterations": info["iterations"],
+           "coarse_rms_mm": float(m_to_mm(info0["rms_m"])), "n_frames": len(views), "manual_adjustment": manual}
+    _overlay(rec, chain, object_id, mesh, T, overlay_png)
+    atomic.write_json(out_json, out)
+    return out
+
+
+def _overlay(rec, chain, object_id, mesh, T_obj_to_objm, path, n_views: int = 3):
+    """The fit by eye: the mesh contour (green) over colour frames from several placements."""
+    from .render import get_renderer
+
+    r = get_renderer()
+    key = f"capture_overlay_{object_id}"
+    r.add_mesh(key, mesh)
+    t = rec.times_s["color"]
+    gaps = np.nonzero(np.diff(t) > 0.2)[0]
+    starts = np.r_[0, gaps + 1]
+    stops = np.r_[gaps + 1, len(t)]
+    picks = [(a + b) // 2 for a, b in zip(starts, stops)][:n_views]
+    tiles = []
+    for i in picks:
+        T_objm_knt, ok = chain.body_to_knt(object_id, t[i:i + 1])
+        img = rec.color(i).copy()
+        if ok[0]:
+            res = r.render([(key, T_objm_knt[0] @ T_obj_to_objm)], rec.calibration.color, rgb=False)
+            cnts, _ = cv2.findContours(res.mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+            cv2.drawContours(img, cnts, -1, (0, 255, 0), 1)
+            ys, xs = np.nonzero(res.mask)
+            if len(xs):
+                pad = 40
+                y0, y1 = max(0, ys.min() - pad), min(img.shape[0], ys.max() + pad)
+                x0, x1 = max(0, xs.min() - pad), min(img.shape[1], xs.max() + pad)
+                img = img[y0:y1, x0:x1]
+        tiles.append(cv2.resize(img, (int(img.shape[1] * 300 / img.shape[0]), 300)))
+    sheet = np.concatenate(tiles, axis=1)
+    ok, png = cv2.imencode(".png", cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+    atomic.write_bytes(path, png.tobytes())

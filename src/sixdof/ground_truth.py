@@ -1,0 +1,57 @@
+"""Ground-truth object poses for every Kinect colour frame of a sequence, by the paper's chain
+
+.. math:: T_{obj}^{knt} = (T_{knt}^{kntm})^{-1}\\, (T_{kntm}^{vcn})^{-1}\\, T_{objm}^{vcn}\\, T_{obj}^{objm}
+
+with the Vicon segments interpolated (SLERP + linear) at the synchronised time
+``t_kinect + delta``. A frame whose object or Kinect markers were not tracked around that time
+(a gap longer than ``max_gap_s``) is flagged invalid, never invented.
+
+Table layout (one row per colour frame): ``frame``, ``t_kinect_s``, ``valid`` and ``T00 .. T33``
+(row-major ``T_obj_to_knt``, metres, OpenCV camera frame).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import atomic, kinect
+
+POSE_COLUMNS = [f"T{i}{j}" for i in range(4) for j in range(4)]
+
+
+def poses_table(t_kinect_s, poses, valid) -> pd.DataFrame:
+    df = pd.DataFrame(np.asarray(poses).reshape(len(poses), 16), columns=POSE_COLUMNS)
+    df.insert(0, "valid", np.asarray(valid, dtype=bool))
+    df.insert(0, "t_kinect_s", np.asarray(t_kinect_s, dtype=np.float64))
+    df.insert(0, "frame", np.arange(len(poses)))
+    return df
+
+
+def read_poses(path):
+    """``(frames, t_kinect_s, poses (N, 4, 4), valid)`` from a ground-truth table."""
+    df = pd.read_parquet(path)
+    missing = [c for c in ["frame", "t_kinect_s", "valid"] + POSE_COLUMNS if c not in df.columns]
+    if missing:
+        raise ValueError(f"{path}: not a pose table (missing columns {missing[:4]})")
+    return (df["frame"].to_numpy(), df["t_kinect_s"].to_numpy(), df[POSE_COLUMNS].to_numpy().reshape(-1, 4, 4),
+            df["valid"].to_numpy(bool))
+
+
+def ground_truth(session_dir, kinect_json, sync_json, objcal_json, out_path, max_gap_frames: int = 2) -> dict:
+    import json
+
+    from .capture import Chain
+
+    ch = Chain(session_dir, kinect_json, sync_json)
+    obj = ch.info["object"]
+    T_obj_to_objm = np.array(json.loads(Path(objcal_json).read_text())["T_obj_to_objm"])
+    t = kinect.read_timestamps(Path(session_dir) / "kinect" / "timestamps.csv")["color"]
+    T_objm_knt, valid = ch.body_to_knt(obj, t, max_gap_s=max_gap_frames / ch.log.rate_hz)
+    poses = np.full((len(t), 4, 4), np.nan)
+    poses[valid] = T_objm_knt[valid] @ T_obj_to_objm
+    df = poses_table(t, poses, valid)
+    with atomic.atomic_path(out_path) as tmp:
+        df.to_parquet(tmp, index=False)
+    return {"frames": int(len(t)), "valid": int(valid.sum())}

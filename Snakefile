@@ -13,6 +13,7 @@ include: "rules/objects.smk"
 include: "rules/simulate.smk"
 include: "rules/calibration.smk"
 include: "rules/ground_truth.smk"
+include: "rules/accuracy.smk"
 
 
 rule all:

@@ -12,6 +12,6 @@ capture:
   scenarios: [stability, occlusion, interaction]
   pivot_corners: 4
 simulate:
-  color_size: [320, 180]
-  durations_s: {stability: 0.2, occlusion: 0.2, interaction: 0.3, objcal: 0.1, depth_target: 0.1, checkerboard: 1.0, pivot: 2.0}
+  color_size: [640, 360]
+  durations_s: {stability: 0.2, occlusion: 0.2, interaction: 0.3, objcal: 0.1, depth_target: 0.1, checkerboard: 3.0, pivot: 4.0}
   depth_target_distances_m: [0.7, 1.4]

@@ -191,7 +191,7 @@ def test_only_reports_read_the_truth():
 
     for smk in (ROOT / "rules").glob("*.smk"):
         if "resources/truth" in smk.read_text():
-            assert smk.name in ("simulate.smk",) or "report" in smk.name, smk.name
+            assert smk.name in ("simulate.smk", "accuracy.smk") or "report" in smk.name, smk.name
 
 
 def test_session_names():

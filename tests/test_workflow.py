@@ -27,6 +27,8 @@ def test_dry_run_default_and_paper(workdir):
     # 4 pivot corners + checkerboard + depth target, then per object: objcal + 27 sequences
     assert default["simulate_session"] == 6 + 3 * 28
     assert paper["simulate_session"] == 6 + 11 * 28
+    assert default["ground_truth_sequence"] == 3 * 27 and paper["ground_truth_sequence"] == 11 * 27
+    assert default["object_calibration"] == 3 and default["accuracy_report"] == 1
 
 
 @pytest.mark.workflow
@@ -58,8 +60,9 @@ def test_bad_config_is_rejected(workdir):
 
 
 @pytest.mark.workflow
-def test_tiny_simulate_stage(workdir):
-    run_snakemake(["simulate", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
+def test_tiny_capture_chain(workdir):
+    """simulate -> ingest -> calibration -> ground truth -> accuracy report, on the tiny config."""
+    run_snakemake(["accuracy", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
     raw = workdir / "resources/raw"
     sessions = sorted(p.name for p in raw.iterdir())
     assert len(sessions) == 6 + 28 and "lego-interaction_hard" in sessions
@@ -68,6 +71,17 @@ def test_tiny_simulate_stage(workdir):
     assert (workdir / "results/simulate/contact_sheets/calib_checkerboard.png").is_file()
     assert (workdir / "benchmarks/simulate/calib_checkerboard.tsv").is_file()
     assert not any(p.name.startswith(".") for p in raw.iterdir())  # no temporary leftovers
+    assert (workdir / "results/calibration/objects/lego_overlay.png").is_file()
+    assert len(list((workdir / "results/ground_truth/lego").glob("*.parquet"))) == 27
+    import pandas as pd
+
+    acc = pd.read_csv(workdir / "results/reports/accuracy.csv")
+    # the tiny config's board session is short, so only sanity bounds here; the targets (1 ms,
+    # 1 mm, ...) are met on the default config (results/reports/accuracy.md, issue notes)
+    row = acc[(acc.quantity == "time offset error")].iloc[0]
+    assert row.value < 10.0  # ms
+    assert (acc[acc.quantity == "per-frame GT error, median"].value < 10).all()  # mm and deg
+    assert "Ground-truth accuracy" in (workdir / "results/reports/accuracy.md").read_text()
 
 
 def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):

@@ -213,20 +213,40 @@ def icp_point_to_plane(model_pts, model_nrm, views, T_init, max_dist_m=0.01, n_i
     return T, info
 
 
-def icp_global(model_pts, model_nrm, views, T_centroid, rotations, max_dist_m=0.02):
-    """The paper's "rough axis alignment", automated: ICP from each candidate rotation (about the
-    marker-centroid / vertex-centroid alignment ``T_centroid``) and keep the best fit (most
-    matched points, then lowest RMS). Returns ``(T, info)``."""
-    best = None
+def icp_candidates(model_pts, model_nrm, views, T_centroid, rotations, max_dist_m=0.02):
+    """The paper's "rough axis alignment", automated: a short ICP from each candidate rotation
+    (about the marker-centroid / vertex-centroid alignment ``T_centroid``). Returns the distinct
+    converged solutions as ``[(score, T, info)]``, best first (score: matched points weighted by
+    the inverse RMS). Shapes with near-symmetries give several close scores: the caller breaks
+    the tie, e.g. with appearance (:func:`sixdof.capture.object_calibration`)."""
+    found = []
     for R in rotations:
         T0 = T_centroid @ make_pose(R)
         try:
             T, info = icp_point_to_plane(model_pts, model_nrm, views, T0, max_dist_m=max_dist_m, n_iter=15)
         except CalibrationError:
             continue
-        key = (info["n_matched"] * (0.003 / max(info["rms_m"], 1e-4)))
-        if best is None or key > best[0]:
-            best = (key, T, info)
-    if best is None:
+        score = info["n_matched"] * (0.003 / max(info["rms_m"], 1e-4))
+        found.append((score, T, info))
+    if not found:
         raise CalibrationError("ICP did not converge from any initial orientation")
-    return best[1], best[2]
+    found.sort(key=lambda x: -x[0])
+    distinct = []
+    for cand in found:
+        if all(np.linalg.norm(cand[1][:3, 3] - d[1][:3, 3]) > 0.003
+               or np.linalg.norm(_relative_rotvec(cand[1], d[1])) > np.deg2rad(3) for d in distinct):
+            distinct.append(cand)
+    return distinct
+
+
+def _relative_rotvec(T1, T2):
+    """Rotation vector of ``R1^T R2``."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(T1[:3, :3].T @ T2[:3, :3]).as_rotvec()
+
+
+def icp_global(model_pts, model_nrm, views, T_centroid, rotations, max_dist_m=0.02):
+    """The best of :func:`icp_candidates`: ``(T, info)``."""
+    _, T, info = icp_candidates(model_pts, model_nrm, views, T_centroid, rotations, max_dist_m)[0]
+    return T, info

@@ -19,9 +19,9 @@ from scipy.spatial.transform import Rotation
 
 from . import atomic, kinect, vicon
 from .calibration import (CalibrationError, apply_depth_correction, board_from_corners, detect_checkerboard,
-                          fit_depth_correction, fit_sphere, icp_global, icp_point_to_plane, solve_pnp)
+                          fit_depth_correction, fit_sphere, icp_candidates, icp_point_to_plane, solve_pnp)
 from .camera import depth_mm_to_m, depth_to_points, normalized_rays, project
-from .geometry import inverse, m_to_mm, mm_to_m, pose_from_euler, transform_points
+from .geometry import inverse, m_to_mm, make_pose, mm_to_m, pose_from_euler, transform_points
 
 log = logging.getLogger("sixdof.capture")
 
@@ -285,10 +285,22 @@ def object_calibration(objcal_dir, mesh_path, kinect_json, sync_json, depth_json
     if len(views) < 2:
         raise CalibrationError(f"{objcal_dir}: {len(views)} usable object-calibration frames (need 2)")
     rng = np.random.default_rng(seed)
-    rotations = _cube_rotations() + list(Rotation.random(24, rng=rng).as_matrix())
+    rotations = _cube_rotations() + list(Rotation.random(72, rng=rng).as_matrix())
     coarse = views[:: max(1, len(views) // 6)]
-    T0, info0 = icp_global(pts, nrm, coarse, np.eye(4), rotations, max_dist_m=0.03)
-    T, info = icp_point_to_plane(pts, nrm, views, T0, max_dist_m=0.01, n_iter=50)
+    # the placements show the object from several sides: the centroid of all observed points (in
+    # the marker frame) starts the mesh's vertex centroid better than the marker centroid does
+    centre = np.concatenate([transform_points(inverse(T), q) for T, q in views]).mean(axis=0)
+    T_start = make_pose(t_m=centre)
+    # geometry proposes, appearance decides: near-symmetric shapes fit the depth almost equally
+    # well upside down, but not the colour images
+    cands = []
+    for score, T0, info0 in icp_candidates(pts, nrm, coarse, T_start, rotations, max_dist_m=0.04)[:6]:
+        T, info = icp_point_to_plane(pts, nrm, views, T0, max_dist_m=0.01, n_iter=50)
+        cands.append((T, info, info0))
+    best_rms = min(c[1]["rms_m"] for c in cands)
+    plausible = [c for c in cands if c[1]["rms_m"] <= 1.5 * best_rms]
+    scored = [(_appearance_score(rec, chain, object_id, mesh, c[0]), c) for c in plausible]
+    appearance, (T, info, info0) = max(scored, key=lambda x: x[0])
     manual = {"rotation_deg": [0.0, 0.0, 0.0], "translation_mm": [0.0, 0.0, 0.0]}
     if manual_path:
         import yaml
@@ -300,10 +312,46 @@ def object_calibration(objcal_dir, mesh_path, kinect_json, sync_json, depth_json
         T = T @ pose_from_euler(manual["rotation_deg"], mm_to_m(manual["translation_mm"]), degrees=True)
     out = {"object": object_id, "T_obj_to_objm": T.tolist(), "icp_rms_mm": float(m_to_mm(info["rms_m"])),
            "icp_matched_points": info["n_matched"], "icp_iterations": info["iterations"],
-           "coarse_rms_mm": float(m_to_mm(info0["rms_m"])), "n_frames": len(views), "manual_adjustment": manual}
+           "coarse_rms_mm": float(m_to_mm(info0["rms_m"])), "n_frames": len(views), "manual_adjustment": manual,
+           "appearance_ncc": float(appearance),
+           "candidates": [{"icp_rms_mm": float(m_to_mm(c[1]["rms_m"])), "appearance_ncc": float(a)} for a, c in scored]}
     _overlay(rec, chain, object_id, mesh, T, overlay_png)
     atomic.write_json(out_json, out)
     return out
+
+
+def _placement_frames(rec, n_views: int = 3):
+    """One colour frame from the middle of each static placement (recording pauses between them)."""
+    t = rec.times_s["color"]
+    gaps = np.nonzero(np.diff(t) > 0.2)[0]
+    starts, stops = np.r_[0, gaps + 1], np.r_[gaps + 1, len(t)]
+    return [(a + b) // 2 for a, b in zip(starts, stops)][:n_views]
+
+
+def _appearance_score(rec, chain, object_id, mesh, T_obj_to_objm) -> float:
+    """Mean normalised cross-correlation between the colour frames and the mesh rendered at the
+    candidate calibration, inside the rendered silhouette (gain and offset invariant)."""
+    from .render import get_renderer
+
+    r = get_renderer()
+    key = f"capture_overlay_{object_id}"
+    if not r.has_mesh(key):
+        r.add_mesh(key, mesh)
+    t = rec.times_s["color"]
+    scores = []
+    for i in _placement_frames(rec):
+        T_objm_knt, ok = chain.body_to_knt(object_id, t[i:i + 1])
+        if not ok[0]:
+            continue
+        res = r.render([(key, T_objm_knt[0] @ T_obj_to_objm)], rec.calibration.color)
+        m = res.mask > 0
+        if m.sum() < 50:
+            continue
+        a = res.rgb[m].astype(np.float64).ravel()
+        b = rec.color(i)[m].astype(np.float64).ravel()
+        a, b = a - a.mean(), b - b.mean()
+        scores.append(float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b) + 1e-9)))
+    return float(np.mean(scores)) if scores else -1.0
 
 
 def _overlay(rec, chain, object_id, mesh, T_obj_to_objm, path, n_views: int = 3):
@@ -312,14 +360,11 @@ def _overlay(rec, chain, object_id, mesh, T_obj_to_objm, path, n_views: int = 3)
 
     r = get_renderer()
     key = f"capture_overlay_{object_id}"
-    r.add_mesh(key, mesh)
+    if not r.has_mesh(key):
+        r.add_mesh(key, mesh)
     t = rec.times_s["color"]
-    gaps = np.nonzero(np.diff(t) > 0.2)[0]
-    starts = np.r_[0, gaps + 1]
-    stops = np.r_[gaps + 1, len(t)]
-    picks = [(a + b) // 2 for a, b in zip(starts, stops)][:n_views]
     tiles = []
-    for i in picks:
+    for i in _placement_frames(rec, n_views):
         T_objm_knt, ok = chain.body_to_knt(object_id, t[i:i + 1])
         img = rec.color(i).copy()
         if ok[0]:

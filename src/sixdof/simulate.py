@@ -318,7 +318,7 @@ class SessionMotion:
             out["probe_marker"] = make_pose(t_m=self.tip + PROBE_LENGTH_M * up)
         elif kind == "checkerboard":
             K = self.static["knt"]
-            ph = 2 * np.pi * (0.08 * t + 0.025 * t * t)  # a chirp: the board moves faster and faster
+            ph = 2 * np.pi * (0.15 * t + 0.03 * t * t)  # a chirp: the board moves faster and faster
             local = np.column_stack([0.22 * np.sin(ph + self.ph[0]), 0.12 * np.sin(1.3 * ph + self.ph[1]),
                                      1.0 + 0.3 * np.sin(0.7 * ph + self.ph[2])])
             ang = np.column_stack([25 * np.sin(0.9 * ph + self.ph[3]), 25 * np.sin(1.1 * ph + self.ph[4]),

@@ -1,0 +1,102 @@
+"""Capture stages on small simulated sessions: the chain with the true calibration reproduces the
+true poses, gaps are flagged, and bad inputs get clear errors."""
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from sixdof import capture, meshes, simulate
+from sixdof.calibration import CalibrationError
+from sixdof.geometry import inverse
+from sixdof.ground_truth import ground_truth, read_poses
+from sixdof.metrics import pose_errors
+
+CFG = {"color_size": [640, 360], "fps": 30, "vicon_rate_hz": 100, "markers_per_object": 7, "marker_diameter_mm": 3,
+       "durations_s": {"stability": 0.3, "occlusion": 0.3, "interaction": 0.6, "objcal": 0.1,
+                       "depth_target": 0.1, "checkerboard": 0.5, "pivot": 4.0},
+       "depth_target_distances_m": [0.7, 1.4]}
+
+
+@pytest.fixture(scope="module")
+def sim(tmp_path_factory, data_dir):
+    root = tmp_path_factory.mktemp("cap")
+    mesh = {"dog": meshes.load_mesh(data_dir / "objects/dog/model.ply")}
+    for name in ("dog-stability_near_2", "dog-interaction_full", "calib_pivot_0", "calib_pivot_1", "calib_pivot_2"):
+        simulate.simulate_session(name, root / "raw" / name, root / "truth" / name, root / f"{name}.png", 5, CFG, mesh)
+    truth = json.loads((root / "truth/dog-stability_near_2/truth.json").read_text())
+    (root / "kinect.json").write_text(json.dumps({"T_kntm_to_knt": inverse(np.array(truth["T_knt_to_kntm"])).tolist()}))
+    (root / "sync.json").write_text(json.dumps({"delta_s": truth["delta_s"]}))
+    (root / "objcal.json").write_text(json.dumps({"T_obj_to_objm": truth["T_obj_to_objm"]}))
+    return root
+
+
+def gt_errors(sim, name, raw=None):
+    raw = raw or sim / "raw" / name
+    out = sim / f"{name}.parquet"
+    ground_truth(raw, sim / "kinect.json", sim / "sync.json", sim / "objcal.json", out)
+    _, _, est, valid = read_poses(out)
+    true = np.load(sim / "truth" / name / "frames.npz")["T_obj_to_knt"]
+    return (*pose_errors(est[valid], true[valid]), valid, est)
+
+
+def test_chain_with_true_calibration_gives_the_true_poses(sim):
+    t_mm, r_deg, valid, _ = gt_errors(sim, "dog-stability_near_2")
+    assert valid.all()
+    assert np.median(t_mm) < 0.5 and np.median(r_deg) < 0.2    # Vicon noise only
+    t_mm, r_deg, valid, _ = gt_errors(sim, "dog-interaction_full")
+    assert np.median(t_mm) < 2.0 and np.median(r_deg) < 0.5    # moving: noisier markers
+
+
+def test_untracked_frames_are_flagged(sim, tmp_path):
+    raw = tmp_path / "dog-stability_near_2"
+    shutil.copytree(sim / "raw/dog-stability_near_2", raw)
+    lines = (raw / "vicon.csv").read_text().splitlines()
+    # blank the object's segment (columns after the Kinect's 6) for 20 Vicon frames in the middle
+    data = [i for i, ln in enumerate(lines) if ln[:1].isdigit()]
+    seg_rows = [i for i in data if i < lines.index("Trajectories")]
+    for i in seg_rows[40:60]:
+        cells = lines[i].split(",")
+        cells[8:14] = [""] * 6
+        lines[i] = ",".join(cells)
+    (raw / "vicon.csv").write_text("\n".join(lines) + "\n")
+    shutil.copytree(sim / "truth/dog-stability_near_2", sim / "truth" / "gap_case", dirs_exist_ok=True)
+    out = tmp_path / "gt.parquet"
+    ground_truth(raw, sim / "kinect.json", sim / "sync.json", sim / "objcal.json", out)
+    _, t, est, valid = read_poses(out)
+    assert 0 < (~valid).sum() < len(valid)
+    assert np.isnan(est[~valid]).all() and np.isfinite(est[valid]).all()
+
+
+def test_pivot_on_simulated_session(sim, tmp_path):
+    out = capture.pivot_calibration([sim / f"raw/calib_pivot_{k}" for k in range(3)], tmp_path / "pivot.json")
+    truth = json.loads((sim / "truth/calib_pivot_1/truth.json").read_text())
+    corners_true = np.array(truth["corners_brd_m"])
+    for c in out["corners"]:
+        assert np.linalg.norm(np.array(c["corner_brd_m"]) - corners_true[c["corner_index"]]) < 0.0007
+        assert c["radius_error_mm"] < 0.7
+    # the whole printed pattern is placed in the board frame from three corners
+    est = np.array(out["T_pattern_to_brd"])
+    assert np.allclose(est[:3, 3], np.array(truth["T_pattern_to_brd"])[:3, 3], atol=0.001)
+
+
+def test_no_board_detected(sim, tmp_path):
+    raw = tmp_path / "s"
+    shutil.copytree(sim / "raw/dog-stability_near_2", raw)
+    info = json.loads((raw / "session.json").read_text())
+    info["board"] = {**simulate.BOARD, "inner_corners": [8, 5]}
+    (raw / "session.json").write_text(json.dumps(info))
+    with pytest.raises(CalibrationError, match=r"board was detected in 0 of 9 colour frames"):
+        capture.detect_board_corners(raw, tmp_path / "c.npz")
+    assert not (tmp_path / "c.npz").exists()
+
+
+def test_ingest_summary_and_bad_session(sim, tmp_path):
+    s = capture.ingest_session(sim / "raw/dog-interaction_full", tmp_path / "i.json")
+    assert s["kinect_frames"] == 18 and 29 < s["kinect_fps"] < 31 and 2 < s["color_depth_lag_ms"] < 13
+    raw = tmp_path / "bad"
+    shutil.copytree(sim / "raw/dog-interaction_full", raw)
+    (raw / "kinect/color/000003.png").write_bytes(b"not a png")
+    with pytest.raises(Exception, match="000003.png"):
+        capture.ingest_session(raw, tmp_path / "j.json")
+    assert not (tmp_path / "j.json").exists()

@@ -1,11 +1,10 @@
 """The real DAG: lint, dry runs at both scales, a run of the tiny config, bad config."""
 import json
 import re
-import shutil
 
 import pytest
 
-from conftest import ROOT, run_snakemake
+from conftest import run_snakemake
 
 
 def job_counts(stdout: str) -> dict:

@@ -20,7 +20,6 @@ Sessions (names are the folder names):
 from __future__ import annotations
 
 import hashlib
-import json
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -574,7 +573,6 @@ def simulate_session(name: str, raw_dir, truth_dir, contact_sheet, seed: int, cf
     """Simulate one session: raw logs into ``raw_dir``, hidden truth into ``truth_dir``, a contact
     sheet PNG. ``cfg`` is the ``simulate`` section of the config; ``meshes_by_id`` maps object ids
     to normalised trimesh meshes. Returns a summary dict."""
-    from .render import Light, get_renderer
 
     spec = parse_session(name)
     rig = make_rig(seed, tuple(cfg["color_size"]), cfg.get("sensor"))
@@ -624,7 +622,7 @@ def simulate_session(name: str, raw_dir, truth_dir, contact_sheet, seed: int, cf
         summary = {"session": name, "vicon_frames": int(len(frames)), "kinect_frames": 0}
         if spec["kind"] != "pivot":
             summary.update(_simulate_kinect(raw_tmp, truth_tmp, contact_sheet, rig, motion, body, t_color, t_depth, rng,
-                                            meshes_by_id, get_renderer(), Light, mm_to_m(cfg["marker_diameter_mm"]) / 2))
+                                            mm_to_m(cfg["marker_diameter_mm"]) / 2))
             truth["n_frames"] = summary["kinect_frames"]
         atomic.write_json(raw_tmp / "session.json", session_info)
         atomic.write_json(truth_tmp / "truth.json", truth)
@@ -657,8 +655,12 @@ def _object_key(body) -> str:
     return f"sim_object_{body.id}"
 
 
-def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, t_depth, rng, meshes_by_id, r, Light,
-                     marker_radius_m):
+def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, t_depth, rng, marker_radius_m):
+    """The Kinect streams of a session: colour and depth frames, timestamps, factory calibration,
+    and the truth of every frame (poses, marker patches)."""
+    from .render import Light, get_renderer
+
+    r = get_renderer()
     _setup_renderer(r, rig, body, marker_radius_m)
     calib = rig.calib
     kinect.write_calibration(raw / "kinect" / "calibration.json", calib)

@@ -328,15 +328,21 @@ def _placement_frames(rec, n_views: int = 3):
     return [(a + b) // 2 for a, b in zip(starts, stops)][:n_views]
 
 
-def _appearance_score(rec, chain, object_id, mesh, T_obj_to_objm) -> float:
-    """Mean normalised cross-correlation between the colour frames and the mesh rendered at the
-    candidate calibration, inside the rendered silhouette (gain and offset invariant)."""
+def _object_renderer(object_id, mesh):
+    """The process's renderer with this object's mesh uploaded (once)."""
     from .render import get_renderer
 
     r = get_renderer()
-    key = f"capture_overlay_{object_id}"
+    key = f"capture_object_{object_id}"
     if not r.has_mesh(key):
         r.add_mesh(key, mesh)
+    return r, key
+
+
+def _appearance_score(rec, chain, object_id, mesh, T_obj_to_objm) -> float:
+    """Mean normalised cross-correlation between the colour frames and the mesh rendered at the
+    candidate calibration, inside the rendered silhouette (gain and offset invariant)."""
+    r, key = _object_renderer(object_id, mesh)
     t = rec.times_s["color"]
     scores = []
     for i in _placement_frames(rec):
@@ -356,12 +362,7 @@ def _appearance_score(rec, chain, object_id, mesh, T_obj_to_objm) -> float:
 
 def _overlay(rec, chain, object_id, mesh, T_obj_to_objm, path, n_views: int = 3):
     """The fit by eye: the mesh contour (green) over colour frames from several placements."""
-    from .render import get_renderer
-
-    r = get_renderer()
-    key = f"capture_overlay_{object_id}"
-    if not r.has_mesh(key):
-        r.add_mesh(key, mesh)
+    r, key = _object_renderer(object_id, mesh)
     t = rec.times_s["color"]
     tiles = []
     for i in _placement_frames(rec, n_views):

@@ -13,6 +13,7 @@ include: "rules/objects.smk"
 include: "rules/simulate.smk"
 include: "rules/calibration.smk"
 include: "rules/ground_truth.smk"
+include: "rules/package.smk"
 include: "rules/accuracy.smk"
 
 
@@ -24,3 +25,5 @@ rule all:
         rules.calibration.input,
         rules.ground_truth.input,
         rules.accuracy.input,
+        rules.package.input,
+        rules.markers.input,

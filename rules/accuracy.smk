@@ -34,3 +34,30 @@ if SIMULATED:
 rule accuracy:
     input:
         ["results/reports/accuracy.md"] if SIMULATED else [],
+
+
+if SIMULATED:
+
+    rule marker_report:
+        input:
+            markers=expand("results/markers/{object}/{sequence}.npz", object=BENCHMARK_OBJECTS, sequence=SEQUENCES),
+            truth=expand("resources/truth/{object}-{sequence}", object=BENCHMARK_OBJECTS, sequence=SEQUENCES),
+            depth="results/calibration/depth_correction.json",
+        output:
+            csv="results/reports/markers.csv",
+            md=report("results/reports/markers.md", category="Marker removal"),
+        log:
+            "logs/reports/markers.log",
+        threads: 1
+        resources:
+            mem_mb=2000,
+            runtime=10,
+        conda:
+            "../envs/sixdof.yaml"
+        script:
+            "../workflow_scripts/marker_report.py"
+
+
+rule markers:
+    input:
+        ["results/reports/markers.md"] if SIMULATED else [],

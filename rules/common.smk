@@ -5,6 +5,7 @@ import json
 from snakemake.utils import validate
 
 from sixdof.objects import read_objects_sheet, select_objects
+from sixdof.packaging import config_hash
 from sixdof.render import select_platform
 
 # probe the headless OpenGL platform once; jobs inherit PYOPENGL_PLATFORM
@@ -13,6 +14,7 @@ select_platform()
 
 validate(config, "../schemas/config.schema.yaml")
 
+CONFIG_HASH = config_hash(config)
 OBJECTS = read_objects_sheet(config["objects_sheet"])
 validate(OBJECTS, "../schemas/objects.schema.yaml")
 

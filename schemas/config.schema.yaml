@@ -134,3 +134,28 @@ properties:
         minimum: 500
         default: 3000
         description: Mesh surface samples used by the object-calibration ICP.
+  package:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      marker_window_px:
+        type: integer
+        minimum: 2
+        default: 10
+        description: Side of the depth patch replaced around each visible marker (paper 10 x 10), depth-camera pixels.
+      marker_noise_mm:
+        type: number
+        minimum: 0
+        default: 1.0
+        description: Gaussian noise added to the rendered depth that replaces a marker patch.
+      visibility_tol_m:
+        type: number
+        exclusiveMinimum: 0
+        default: 0.01
+        description: A marker is visible when the median depth around it is within this of its depth (paper 1 cm).
+      frames_per_shard:
+        type: integer
+        minimum: 1
+        default: 16
+        description: Frames per shard file of the packaged zarr sequences.

@@ -61,7 +61,7 @@ def test_bad_config_is_rejected(workdir):
 @pytest.mark.workflow
 def test_tiny_capture_chain(workdir):
     """simulate -> ingest -> calibration -> ground truth -> accuracy report, on the tiny config."""
-    run_snakemake(["accuracy", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
+    run_snakemake(["accuracy", "package", "markers", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
     raw = workdir / "resources/raw"
     sessions = sorted(p.name for p in raw.iterdir())
     assert len(sessions) == 6 + 28 and "lego-interaction_hard" in sessions
@@ -81,6 +81,17 @@ def test_tiny_capture_chain(workdir):
     assert row.value < 10.0  # ms
     assert (acc[acc.quantity == "per-frame GT error, median"].value < 10).all()  # mm and deg
     assert "Ground-truth accuracy" in (workdir / "results/reports/accuracy.md").read_text()
+    # packaging: every sequence is a valid store, listed in the index
+    from sixdof.sequences import open_sequence
+
+    index = pd.read_csv(workdir / "results/sequences/index.csv")
+    assert len(index) == 27 and set(index.scenario) == {"stability", "occlusion", "interaction"}
+    seq = open_sequence(workdir / "results/sequences/lego/occlusion_h_45.zarr")
+    assert seq.attrs["params"]["occlusion_percent"] == 45 and len(seq) == index.frames.iloc[13]
+    assert seq.depth_mm(0).shape == seq.rgb(0).shape[:2] and seq.extra("depth_corrected_mask", 0).dtype == bool
+    markers = pd.read_csv(workdir / "results/reports/markers.csv")
+    overall = markers.iloc[-1]
+    assert overall.ours_object_rmse_mm < 10 < overall.before_object_rmse_mm
 
 
 def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):

@@ -83,3 +83,64 @@ def accuracy_report(truth_root, sync_json, kinect_json, pivot_json, depth_json, 
         md.append(f"| {r['quantity']} | {r['scope']} | {r['value']:.3f} | {r['unit']} | {tgt} | {met} |")
     atomic.write_text(out_md, "\n".join(md) + "\n")
     return df
+
+
+def marker_patch_errors(markers_npz, truth_frames_npz, correction: dict) -> dict:
+    """Patch RMSE (mm) against the marker-free depth, before and after marker removal and with
+    Telea inpainting, over the truth's artefact pixels that lie in the windows of the markers the
+    pipeline found visible: ``object`` = pixels on the rendered object (what the method corrects),
+    ``all`` = every such pixel (background ones stay as measured). Depths are compared after the
+    depth correction, which both sides share."""
+    from .calibration import apply_depth_correction
+
+    m = np.load(markers_npz)
+    tp = np.load(truth_frames_npz)["marker_patches"]
+    index = {(int(f), int(v), int(u)): k for k, (f, v, u) in enumerate(zip(m["frame"], m["v"], m["u"]))}
+    hits = [(index.get((int(f), int(v), int(u))), c, rw) for f, _, v, u, c, rw in tp if c > 0]
+    hits = [(k, c, rw) for k, c, rw in hits if k is not None]
+    out = {"n_truth_pixels": int((tp[:, 4] > 0).sum()), "n_in_windows": len(hits)}
+    if not hits:
+        return out
+    k = np.array([h[0] for h in hits])
+    clean = apply_depth_correction(np.array([h[1] for h in hits]) / 1000.0, correction)
+    on = m["on_object"][k]
+    for name in ("before", "ours", "telea"):
+        x = m[f"{name}_m"][k]
+        for scope, sel in (("object", on), ("all", np.ones(len(k), bool))):
+            ok = sel & (x > 0)
+            out[f"{name}_{scope}_rmse_mm"] = float(m_to_mm(np.sqrt(np.mean((x[ok] - clean[ok]) ** 2)))) if ok.any() else None
+            out[f"{name}_{scope}_missing_pct"] = float(100.0 * np.mean(x[sel] <= 0)) if sel.any() else None
+    out["corrected_share_of_object_px_pct"] = float(100.0 * m["corrected_px"].sum() / max(1, m["object_px"].sum()))
+    return out
+
+
+def marker_report(markers_npzs, truth_dirs, depth_json, out_csv, out_md) -> pd.DataFrame:
+    """Per sequence and overall: share of object pixels corrected (paper: 3.4 %) and patch RMSE
+    against the marker-free depth before and after removal (paper: 139.8 mm -> 4.7 mm), next to
+    Telea inpainting of the same pixels."""
+    correction = _j(depth_json)
+    rows = []
+    for m, t in zip(markers_npzs, truth_dirs):
+        name = Path(t).name
+        rows.append({"sequence": name, **marker_patch_errors(m, Path(t) / "frames.npz", correction)})
+    df = pd.DataFrame(rows)
+    cols = [c for c in df.columns if c.endswith("_rmse_mm") or c.endswith("_pct")]
+    total = {"sequence": "all (median over sequences)", **{c: float(df[c].median()) for c in cols}}
+    df = pd.concat([df, pd.DataFrame([total])], ignore_index=True)
+    atomic.write_text(out_csv, df.to_csv(index=False))
+    t = total
+    md = ["# Marker removal", "",
+          "Patch RMSE against the marker-free depth on the simulated rig (artefact pixels of visible markers, "
+          "after the depth correction). `object`: pixels on the object, which the method corrects; `all`: "
+          "background pixels of the patches too, which it leaves as measured.", "",
+          "| | before | ours (render + noise) | Telea inpainting | paper before -> after |", "|---|---:|---:|---:|---:|",
+          f"| patch RMSE, object pixels (mm) | {t['before_object_rmse_mm']:.1f} | {t['ours_object_rmse_mm']:.1f} | "
+          f"{t['telea_object_rmse_mm']:.1f} | 139.8 -> 4.7 |",
+          f"| patch RMSE, all patch pixels (mm) | {t['before_all_rmse_mm']:.1f} | {t['ours_all_rmse_mm']:.1f} | "
+          f"{t['telea_all_rmse_mm']:.1f} | |",
+          f"| missing pixels in patches, object (%) | {t['before_object_missing_pct']:.1f} | {t['ours_object_missing_pct']:.1f} | "
+          f"{t['telea_object_missing_pct']:.1f} | |",
+          "", f"Share of object pixels corrected: {t['corrected_share_of_object_px_pct']:.1f} % (paper: 3.4 %).",
+          "", "Medians over the sequences; per-sequence values are in markers.csv."]
+    atomic.write_text(out_md, "\n".join(md) + "\n")
+    return df

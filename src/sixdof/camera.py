@@ -220,3 +220,27 @@ def object_crop_window(t_obj_m, size_m: float, intr: Intrinsics):
     uc, vc = uv[0]
     side = intr.fx * size_m / t[2]
     return (uc + 0.5 - side / 2.0, vc + 0.5 - side / 2.0, side)
+
+
+class PinholeToDistorted:
+    """Resample pinhole images (renders) into the image of a camera with lens distortion.
+
+    Each pixel of the distorted image looks along the undistorted ray of its centre; it takes
+    the nearest pixel of a pinhole image rendered with ``self.pinhole``, which has the same focal
+    lengths and is padded so that every ray falls inside it."""
+
+    def __init__(self, intr: Intrinsics):
+        self.intr = intr
+        uv = pixel_grid(intr).reshape(-1, 2)
+        xy = undistort_pixels(uv, intr)
+        u_p = intr.fx * xy[:, 0] + intr.cx
+        v_p = intr.fy * xy[:, 1] + intr.cy
+        pad = int(np.ceil(max(0, -u_p.min(), u_p.max() - intr.width + 1, -v_p.min(), v_p.max() - intr.height + 1))) + 2
+        self.pinhole = Intrinsics(intr.fx, intr.fy, intr.cx + pad, intr.cy + pad, intr.width + 2 * pad, intr.height + 2 * pad)
+        self.index = np.rint(v_p + pad).astype(np.int64) * self.pinhole.width + np.rint(u_p + pad).astype(np.int64)
+        self.rays = np.column_stack([xy, np.ones(len(xy))]).reshape(intr.height, intr.width, 3).astype(np.float32)
+
+    def __call__(self, img):
+        """A ``self.pinhole`` image (H', W', ...) -> the distorted image (H, W, ...)."""
+        flat = img.reshape((-1,) + img.shape[2:])
+        return flat[self.index].reshape(self.intr.shape + img.shape[2:])

@@ -187,6 +187,31 @@ class Chain:
         return out, ok
 
 
+    def markers_in_knt(self, subject: str, t_kinect_s, max_gap_s=None):
+        """Marker centres of ``subject`` in the colour camera at Kinect times, ``(F, M, 3)``; NaN
+        where a marker's trajectory has a gap around the time or the Kinect is not tracked."""
+        t = np.asarray(t_kinect_s, dtype=np.float64) + self.delta
+        gap = 2.0 / self.log.rate_hz if max_gap_s is None else max_gap_s
+        T_k, ok_k = self.log.segment_at("Kinect", t, gap, average_if_static=True)
+        tv = self.log.times_s
+        out = []
+        for traj in self.log.subject_markers(subject).values():
+            ok = np.isfinite(traj[:, 0])
+            p = np.full((len(t), 3), np.nan)
+            if ok.sum() >= 2:
+                tk, xk = tv[ok], traj[ok]
+                j = np.clip(np.searchsorted(tk, t), 1, len(tk) - 1)
+                good = (t >= tk[0]) & (t <= tk[-1]) & (tk[j] - tk[j - 1] <= gap + 1e-9)
+                for a in range(3):
+                    p[good, a] = np.interp(t[good], tk, xk[:, a])
+            out.append(p)
+        P = np.stack(out, axis=1)
+        res = np.full_like(P, np.nan)
+        for f in np.nonzero(ok_k)[0]:
+            res[f] = transform_points(self.T_kntm_to_knt @ inverse(T_k[f]), P[f])
+        return res
+
+
 # --------------------------------------------------------------------- depth correction
 def depth_correction(session_dir, kinect_json, sync_json, out_json, edge_margin_m: float = 0.04) -> dict:
     """Fit :math:`z = a z_m + b` on the planar target (its face is the plane z = 0 of the

@@ -29,7 +29,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from . import atomic, kinect, scene, vicon
-from .camera import Intrinsics, depth_m_to_mm, project, undistort_pixels
+from .camera import Intrinsics, PinholeToDistorted, depth_m_to_mm, project
 from .geometry import (compose, fit_rigid, inverse, look_at, m_to_mm, make_pose, mm_to_m, pose_from_rotvec,
                        transform_points)
 from .scenarios import parse_sequence
@@ -51,8 +51,9 @@ SENSOR_DEFAULTS = {
     "depth_min_m": 0.5,
     "depth_max_m": 4.5,
     "marker_patch_mm": 18.0,            # side of the retro-reflective artefact patch
-    "marker_spike_sigma_mm": 180.0,
-    "marker_hole_prob": 0.25,
+    "marker_spike_prob": 0.4,           # share of patch pixels with a large spike
+    "marker_spike_sigma_mm": 250.0,
+    "marker_hole_prob": 0.25,           # share of patch pixels lost
     "color_noise": 2.0,                 # sigma, 8-bit levels
     "timestamp_jitter_ms": 0.3,
     "capture_jitter_ms": 0.5,
@@ -428,21 +429,10 @@ class DepthSensor:
 
     def __init__(self, rig: Rig):
         self.rig = rig
-        intr = rig.calib.depth
-        uv = np.stack(np.meshgrid(np.arange(intr.width), np.arange(intr.height)), -1).reshape(-1, 2).astype(np.float64)
-        xy = undistort_pixels(uv, intr)
-        u_p = intr.fx * xy[:, 0] + intr.cx
-        v_p = intr.fy * xy[:, 1] + intr.cy
-        pad = int(np.ceil(max(0, -u_p.min(), u_p.max() - intr.width + 1, -v_p.min(), v_p.max() - intr.height + 1))) + 2
-        self.pinhole = Intrinsics(intr.fx, intr.fy, intr.cx + pad, intr.cy + pad, intr.width + 2 * pad, intr.height + 2 * pad)
-        self.map_idx = (np.rint(v_p + pad).astype(np.int64) * self.pinhole.width + np.rint(u_p + pad).astype(np.int64))
-        self.rays = np.column_stack([xy, np.ones(len(xy))]).reshape(intr.height, intr.width, 3).astype(np.float32)
+        self.distort = PinholeToDistorted(rig.calib.depth)  # pinhole render -> sensor image
+        self.pinhole = self.distort.pinhole
+        self.rays = self.distort.rays
         self.ray_norm = np.linalg.norm(self.rays, axis=-1)
-
-    def distort(self, img):
-        """A pinhole render (padded) -> the distorted sensor image (nearest neighbour)."""
-        intr = self.rig.calib.depth
-        return img.reshape(-1)[self.map_idx].reshape(intr.height, intr.width)
 
     def add_markers(self, z, centres_dpt, radius_m):
         """Depth with the marker spheres drawn in (exact ray-sphere intersections near each marker):
@@ -509,8 +499,10 @@ class DepthSensor:
             r = max(2, int(round(mm_to_m(s["marker_patch_mm"]) * fx / zm / 2)))
             v0, v1, u0, u1 = max(0, vi - r), min(H, vi + r + 1), max(0, ui - r), min(W, ui + r + 1)
             sl = (slice(v0, v1), slice(u0, u1))
-            spike = rng.normal(size=(v1 - v0, u1 - u0)) * mm_to_m(s["marker_spike_sigma_mm"])
-            hole = rng.random((v1 - v0, u1 - u0)) < s["marker_hole_prob"]
+            u_art = rng.random((v1 - v0, u1 - u0))
+            hole = u_art < s["marker_hole_prob"]
+            spiked = ~hole & (u_art < s["marker_hole_prob"] + s["marker_spike_prob"])
+            spike = np.where(spiked, rng.normal(size=(v1 - v0, u1 - u0)) * mm_to_m(s["marker_spike_sigma_mm"]), 0.0)
             patch = np.where(hole | (out[sl] == 0), 0.0, np.clip(out[sl] + spike, 0, None))
             out[sl] = patch
             vv, uu = (a.ravel() for a in np.mgrid[v0:v1, u0:u1])

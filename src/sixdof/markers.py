@@ -1,0 +1,79 @@
+"""Removal of the retro-reflective markers from the depth images, as the paper describes it.
+
+For each known marker (its centre from the Vicon, in the depth camera frame):
+
+1. reproject it into the depth image;
+2. visibility test: the median of the valid depths in a small window around it is within
+   ``tol_m`` (1 cm) of the marker's depth; occluded markers are left alone;
+3. for a visible marker, the object pixels of a ``window`` x ``window`` patch (10 x 10) take the
+   object's depth rendered at the ground-truth pose plus a little Gaussian noise; background
+   pixels (outside the rendered object) are not touched.
+
+The result comes with the mask of corrected pixels. :func:`inpaint_telea` is the naive
+alternative (OpenCV's Telea inpainting of the same pixels) for the marker report.
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from .camera import Intrinsics, depth_m_to_mm, depth_mm_to_m, project
+
+
+def marker_windows(marker_px, shape, window: int):
+    """Slices ``(rows, cols)`` of the ``window`` x ``window`` patch centred on each pixel."""
+    H, W = shape
+    half = window // 2
+    out = []
+    for u, v in marker_px:
+        if not (np.isfinite(u) and np.isfinite(v)):
+            out.append(None)
+            continue
+        r0, c0 = int(round(v)) - half, int(round(u)) - half
+        r1, c1 = r0 + window, c0 + window
+        if r1 <= 0 or c1 <= 0 or r0 >= H or c0 >= W:
+            out.append(None)
+            continue
+        out.append((slice(max(0, r0), min(H, r1)), slice(max(0, c0), min(W, c1))))
+    return out
+
+
+def visible_markers(depth_m, centres_cam_m, intr: Intrinsics, window: int = 5, tol_m: float = 0.01):
+    """``(visible (M,), pixels (M, 2))``: a marker is visible when the median valid depth in a
+    ``window`` x ``window`` patch at its projection is within ``tol_m`` of its depth."""
+    centres = np.asarray(centres_cam_m, dtype=np.float64).reshape(-1, 3)
+    uv, z = project(centres, intr)
+    vis = np.zeros(len(centres), bool)
+    for k, sl in enumerate(marker_windows(uv, depth_m.shape, window)):
+        if sl is None or z[k] <= 0:
+            continue
+        patch = depth_m[sl]
+        patch = patch[patch > 0]
+        vis[k] = len(patch) > 0 and abs(float(np.median(patch)) - z[k]) < tol_m
+    return vis, uv
+
+
+def remove_markers(depth_m, rendered_m, marker_px, visible, window: int = 10, noise_sigma_m: float = 0.001,
+                   rng: np.random.Generator | None = None):
+    """Replace the object pixels around each visible marker by the rendered object depth plus
+    Gaussian noise (``noise_sigma_m``). Returns ``(corrected depth, corrected mask, windows)``,
+    ``windows`` being the union of the visible markers' patches (object and background)."""
+    rng = rng or np.random.default_rng(0)
+    out = np.array(depth_m, dtype=np.float32, copy=True)
+    mask = np.zeros(out.shape, bool)
+    windows = np.zeros(out.shape, bool)
+    for sl, vis in zip(marker_windows(marker_px, out.shape, window), visible):
+        if sl is None or not vis:
+            continue
+        windows[sl] = True
+        mask[sl] |= rendered_m[sl] > 0
+    n = int(mask.sum())
+    if n:
+        out[mask] = rendered_m[mask] + rng.normal(0.0, noise_sigma_m, n).astype(np.float32)
+    return out, mask, windows
+
+
+def inpaint_telea(depth_m, mask, radius_px: int = 3):
+    """The naive alternative: OpenCV's Telea inpainting of the masked pixels (on millimetres)."""
+    d_mm = depth_m_to_mm(depth_m)
+    return depth_mm_to_m(cv2.inpaint(d_mm, mask.astype(np.uint8), radius_px, cv2.INPAINT_TELEA))

@@ -1,0 +1,147 @@
+"""Packaging: one validated zarr sequence (:mod:`sixdof.sequences`) per (object, sequence).
+
+Per depth frame: the depth correction is applied, the markers are removed in the depth camera's
+own image (where their artefacts are, :mod:`sixdof.markers`), then the depth is registered to the
+colour camera with the factory calibration; the mask of corrected pixels is registered alike.
+Colour frames, ground-truth poses (colour times) and validity come along. A side file keeps, for
+the marker report, the corrected pixels of every frame (before, after, and with Telea inpainting).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pandas as pd
+
+from . import atomic, kinect
+from .calibration import apply_depth_correction
+from .camera import PinholeToDistorted, depth_m_to_mm, depth_mm_to_m, register_depth
+from .geometry import inverse, mm_to_m
+from .ground_truth import read_poses
+from .markers import inpaint_telea, remove_markers, visible_markers
+from .sequences import SequenceWriter
+
+
+def _j(p):
+    return json.loads(Path(p).read_text())
+
+
+def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, gt_table, mesh_path, out_zarr,
+                     out_markers_npz, out_sheet_png, window_px: int = 10, noise_mm: float = 1.0, visibility_tol_m: float = 0.01,
+                     seed: int = 0, frames_per_shard: int = 16, config_hash: str = "") -> dict:
+    from .capture import Chain
+    from .meshes import load_mesh
+    from .render import get_renderer
+    from .scenarios import parse_sequence
+
+    raw_dir = Path(raw_dir)
+    rec = kinect.open_recording(raw_dir)
+    calib = rec.calibration
+    chain = Chain(raw_dir, kinect_json, sync_json)
+    obj, seq = chain.info["object"], chain.info["sequence"]
+    correction = _j(depth_json)
+    T_obj_to_objm = np.array(_j(objcal_json)["T_obj_to_objm"])
+    _, t_color, poses, valid = read_poses(gt_table)
+    n = rec.n_frames("color")
+    if len(poses) != n or rec.n_frames("depth") != n:
+        raise ValueError(f"{gt_table}: {len(poses)} poses for {n} colour / {rec.n_frames('depth')} depth frames of {raw_dir}")
+    T_c2d = inverse(calib.T_depth_to_color)
+    t_depth = rec.times_s["depth"]
+    T_objm_knt, ok_d = chain.body_to_knt(obj, t_depth)
+    T_obj_dpt = np.full_like(T_objm_knt, np.nan)
+    T_obj_dpt[ok_d] = T_c2d @ T_objm_knt[ok_d] @ T_obj_to_objm
+    markers_knt = chain.markers_in_knt(obj, t_depth)
+    mapper = PinholeToDistorted(calib.depth)
+    r = get_renderer()
+    key = f"package_{obj}"
+    r.add_mesh(key, load_mesh(mesh_path))
+    rng = np.random.default_rng(seed)
+    rows, object_px, corrected_px = [], np.zeros(n, np.int64), np.zeros(n, np.int64)
+    best = (0, None, None, None)  # the frame with the most corrected pixels, for the contact sheet
+    attrs = {"object": obj, "sequence": seq, **parse_sequence(seq), "fps": float(1.0 / np.median(np.diff(t_color))) if n > 1 else 30.0,
+             "provenance": {"raw": str(raw_dir), "kinect_calibration": _j(kinect_json), "sync": _j(sync_json),
+                            "depth_correction": correction, "object_calibration": _j(objcal_json),
+                            "marker_removal": {"window_px": window_px, "noise_mm": noise_mm, "visibility_tol_m": visibility_tol_m},
+                            "config_hash": config_hash}}
+    attrs["provenance"]["kinect_calibration"].pop("delta_s", None)
+    with SequenceWriter(out_zarr, n, calib.color, attrs, frames_per_shard,
+                        extra={"depth_corrected_mask": (np.bool_, calib.color.shape)}) as w:
+        for i in range(n):
+            z = apply_depth_correction(depth_mm_to_m(rec.depth_mm(i)), correction)
+            fixed, mask = z, np.zeros(z.shape, bool)
+            if ok_d[i]:
+                rendered = mapper(r.render([(key, T_obj_dpt[i])], mapper.pinhole, rgb=False).depth)
+                m_dpt = markers_knt[i] @ T_c2d[:3, :3].T + T_c2d[:3, 3]
+                m_dpt = m_dpt[np.isfinite(m_dpt).all(axis=1)]
+                vis, uv = visible_markers(z, m_dpt, calib.depth, tol_m=visibility_tol_m)
+                fixed, mask, windows = remove_markers(z, rendered, uv, vis, window_px, mm_to_m(noise_mm), rng)
+                object_px[i], corrected_px[i] = int((rendered > 0).sum()), int(mask.sum())
+                if mask.sum() > best[0]:
+                    best = (int(mask.sum()), z.copy(), fixed.copy(), mask.copy())
+                if windows.any():
+                    # the naive alternative fills the same pixels, and does not take holes for data
+                    near = cv2.dilate(windows.astype(np.uint8), np.ones((7, 7), np.uint8)).astype(bool)
+                    telea = inpaint_telea(z, mask | (near & (z <= 0)))
+                    vv, uu = np.nonzero(windows)
+                    rows.append(np.column_stack([np.full(len(vv), i), vv, uu, rendered[vv, uu] > 0,
+                                                 z[vv, uu], fixed[vv, uu], telea[vv, uu]]))
+            reg = register_depth(fixed, calib.depth, calib.color, calib.T_depth_to_color, rays=mapper.rays[..., :2])
+            reg_mask = register_depth(np.where(mask, fixed, 0.0), calib.depth, calib.color, calib.T_depth_to_color,
+                                      rays=mapper.rays[..., :2]) > 0
+            w.append(rec.color(i), depth_m_to_mm(reg), poses[i] if valid[i] else np.eye(4), bool(valid[i]), t_color[i],
+                     depth_corrected_mask=reg_mask)
+    pix = np.concatenate(rows) if rows else np.zeros((0, 7))
+    with atomic.atomic_path(out_markers_npz) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, frame=pix[:, 0].astype(np.int32), v=pix[:, 1].astype(np.int32), u=pix[:, 2].astype(np.int32),
+                                on_object=pix[:, 3].astype(bool), before_m=pix[:, 4].astype(np.float32),
+                                ours_m=pix[:, 5].astype(np.float32), telea_m=pix[:, 6].astype(np.float32),
+                                object_px=object_px, corrected_px=corrected_px)
+    _marker_sheet(out_sheet_png, *best[1:])
+    share = float(corrected_px.sum() / max(1, object_px.sum()))
+    return {"frames": n, "valid": int(valid.sum()), "corrected_share_of_object_px": share}
+
+
+def dataset_index(stores, out_csv) -> pd.DataFrame:
+    """One row per packaged sequence: object, sequence, scenario, parameters, frame counts."""
+    from .sequences import open_sequence
+
+    rows = []
+    for p in stores:
+        s = open_sequence(p)
+        a = s.attrs
+        rows.append({"object": a["object"], "sequence": a["sequence"], "scenario": a["scenario"],
+                     **{f"param_{k}": v for k, v in a.get("params", {}).items()},
+                     "frames": len(s), "valid_frames": int(s.valid.sum()), "fps": a["fps"], "path": str(p)})
+    df = pd.DataFrame(rows)
+    atomic.write_text(out_csv, df.to_csv(index=False))
+    return df
+
+
+def config_hash(cfg: dict) -> str:
+    return hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _marker_sheet(path, before, after, mask, pad: int = 25):
+    """Depth before and after marker removal, and the corrected pixels, around the object."""
+    from .simulate import _colourise_depth
+
+    if before is None:
+        img = np.zeros((64, 192, 3), np.uint8)
+    else:
+        vv, uu = np.nonzero(mask)
+        r0, r1 = max(0, vv.min() - pad), min(mask.shape[0], vv.max() + pad)
+        c0, c1 = max(0, uu.min() - pad), min(mask.shape[1], uu.max() + pad)
+        sl = (slice(r0, r1), slice(c0, c1))
+        d = after[sl][after[sl] > 0]
+        lo, hi = (np.percentile(d, 2) * 1000 - 50, np.percentile(d, 98) * 1000 + 50) if len(d) else (400, 2500)
+        tiles = [_colourise_depth(depth_m_to_mm(x[sl]), lo, hi) for x in (before, after)]
+        tiles.append(np.repeat((mask[sl] * 255).astype(np.uint8)[..., None], 3, axis=2))
+        img = np.concatenate(tiles, axis=1)
+        scale = max(1, 240 // img.shape[0])
+        img = cv2.resize(img, (img.shape[1] * scale, img.shape[0] * scale), interpolation=cv2.INTER_NEAREST)
+    ok, png = cv2.imencode(".png", cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+    atomic.write_bytes(path, png.tobytes())

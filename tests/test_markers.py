@@ -1,0 +1,55 @@
+import numpy as np
+
+from sixdof.camera import Intrinsics, project
+from sixdof.markers import inpaint_telea, remove_markers, visible_markers
+
+INTR = Intrinsics(365.456, 365.456, 63.5, 63.5, 128, 128)
+
+
+def scene(rng):
+    """A plane at 0.8 m (the object) over a far background, with one marker patch of spikes."""
+    true = np.full((128, 128), 2.0, np.float32)
+    true[20:110, 20:110] = 0.8
+    rendered = np.where(true < 1.0, true, 0.0).astype(np.float32)   # the object's render
+    meas = true + rng.normal(0, 0.0015, true.shape).astype(np.float32)
+    centre = np.array([[0.0, 0.0, 0.8]])                              # on the plane, image centre
+    uv, _ = project(centre, INTR)
+    u, v = np.rint(uv[0]).astype(int)
+    patch = (slice(v - 4, v + 5), slice(u - 4, u + 5))
+    spikes = rng.random((9, 9)) < 0.4
+    meas[patch] = np.where(spikes, meas[patch] + rng.normal(0, 0.25, (9, 9)), meas[patch])
+    meas[patch] = np.where(rng.random((9, 9)) < 0.25, 0.0, meas[patch])
+    return true, rendered, meas, centre, patch
+
+
+def test_visible_and_occluded_markers(rng):
+    true, rendered, meas, centre, _ = scene(rng)
+    vis, uv = visible_markers(meas, centre, INTR)
+    assert vis.tolist() == [True]
+    hidden = meas.copy()
+    hidden[50:80, 50:80] = 0.5  # something in front of the marker
+    vis, _ = visible_markers(hidden, centre, INTR)
+    assert vis.tolist() == [False]
+
+
+def test_removal_restores_the_patch_and_spares_background(rng):
+    true, rendered, meas, centre, patch = scene(rng)
+    vis, uv = visible_markers(meas, centre, INTR)
+    fixed, mask, windows = remove_markers(meas, rendered, uv, vis, window=10, noise_sigma_m=0.001, rng=rng)
+    before = np.sqrt(np.mean((meas[patch] - true[patch]) ** 2))
+    after = np.sqrt(np.mean((fixed[patch] - true[patch]) ** 2))
+    assert before > 0.1 and after < 0.003
+    assert mask.sum() == 100 and windows.sum() == 100
+    assert np.array_equal(fixed[~mask], meas[~mask])  # nothing else changes
+    # near the silhouette the background pixels of a window are left as measured
+    uv_edge = np.array([[20.0, 64.0]])
+    fixed2, mask2, win2 = remove_markers(meas, rendered, uv_edge, [True], window=10)
+    assert win2.sum() == 100 and mask2.sum() == 50 and np.array_equal(fixed2[win2 & ~mask2], meas[win2 & ~mask2])
+
+
+def test_telea_fills_holes_from_the_surroundings(rng):
+    true, rendered, meas, centre, patch = scene(rng)
+    m = np.zeros(meas.shape, bool)
+    m[patch] = True
+    out = inpaint_telea(meas, m)
+    assert np.all(out[m] > 0) and np.abs(out[m] - 0.8).max() < 0.05

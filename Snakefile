@@ -14,6 +14,7 @@ include: "rules/simulate.smk"
 include: "rules/calibration.smk"
 include: "rules/ground_truth.smk"
 include: "rules/package.smk"
+include: "rules/exchange.smk"
 include: "rules/accuracy.smk"
 
 

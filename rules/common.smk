@@ -82,3 +82,10 @@ def object_calibration_inputs(wildcards):
     if manual.is_file():
         inputs["manual"] = str(manual)
     return inputs
+
+
+# sequences of a downloaded release of the authors' dataset, to import (exchange.release_dir)
+from sixdof.exchange import release_sequences
+
+RELEASE_SEQUENCES = (release_sequences(config["exchange"]["release_dir"], SEQUENCE_PATTERN)
+                     if config["exchange"]["release_dir"] else [])

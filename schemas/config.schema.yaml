@@ -159,3 +159,14 @@ properties:
         minimum: 1
         default: 16
         description: Frames per shard file of the packaged zarr sequences.
+  exchange:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      release_dir:
+        type: [string, "null"]
+        default: null
+        description: >-
+          Folder of the authors' released sequences ({object}_{sequence}/ with {i}.png, {i}d.png,
+          poses.npy, camera.json); rule import_release packages each into results/imported/.

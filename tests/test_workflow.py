@@ -2,6 +2,7 @@
 import json
 import re
 
+import numpy as np
 import pytest
 
 from conftest import run_snakemake
@@ -92,6 +93,14 @@ def test_tiny_capture_chain(workdir):
     markers = pd.read_csv(workdir / "results/reports/markers.csv")
     overall = markers.iloc[-1]
     assert overall.ours_object_rmse_mm < 10 < overall.before_object_rmse_mm
+    # export to the release layout and BOP, then import the release back
+    run_snakemake(["export", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
+    assert (workdir / "results/export/bop/000001/scene_gt.json").is_file()
+    assert (workdir / "results/export/release/lego/geometry.ply").is_file()
+    (workdir / "imp.yaml").write_text("exchange:\n  release_dir: results/export/release\n")
+    run_snakemake(["import_release", "--cores", "2", "--configfile", "config/tiny.yaml", "imp.yaml"], cwd=workdir)
+    back = open_sequence(workdir / "results/imported/lego/occlusion_h_45.zarr")
+    assert np.array_equal(back.depth_mm(1), seq.depth_mm(1)) and np.allclose(back.poses[seq.valid], seq.poses[seq.valid])
 
 
 def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):

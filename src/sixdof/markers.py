@@ -7,7 +7,8 @@ For each known marker (its centre from the Vicon, in the depth camera frame):
    ``tol_m`` (1 cm) of the marker's depth; occluded markers are left alone;
 3. for a visible marker, the object pixels of a ``window`` x ``window`` patch (10 x 10) take the
    object's depth rendered at the ground-truth pose plus a little Gaussian noise; background
-   pixels (outside the rendered object) are not touched.
+   pixels (outside the rendered object) are not touched, and neither are object pixels that
+   something in front hides (beyond the paper, which had no occluder near its markers).
 
 The result comes with the mask of corrected pixels. :func:`inpaint_telea` is the naive
 alternative (OpenCV's Telea inpainting of the same pixels) for the marker report.
@@ -54,7 +55,7 @@ def visible_markers(depth_m, centres_cam_m, intr: Intrinsics, window: int = 5, t
 
 
 def remove_markers(depth_m, rendered_m, marker_px, visible, window: int = 10, noise_sigma_m: float = 0.001,
-                   rng: np.random.Generator | None = None):
+                   rng: np.random.Generator | None = None, occluder_m: float = 0.02):
     """Replace the object pixels around each visible marker by the rendered object depth plus
     Gaussian noise (``noise_sigma_m``). Returns ``(corrected depth, corrected mask, windows)``,
     ``windows`` being the union of the visible markers' patches (object and background)."""
@@ -66,7 +67,14 @@ def remove_markers(depth_m, rendered_m, marker_px, visible, window: int = 10, no
         if sl is None or not vis:
             continue
         windows[sl] = True
-        mask[sl] |= rendered_m[sl] > 0
+    if windows.any():
+        # an object pixel hidden by something in front (a hand, a panel) keeps its measurement:
+        # the 5 x 5 median of the measured depth (robust to the artefact spikes; holes count as
+        # far) lying more than occluder_m in front of the rendered object marks an occluder
+        filled = np.where(out > 0, out, np.float32(100.0)).astype(np.float32)
+        med = cv2.medianBlur(filled, 5)
+        occluded = med < rendered_m - occluder_m
+        mask = windows & (rendered_m > 0) & ~occluded
     n = int(mask.sum())
     if n:
         out[mask] = rendered_m[mask] + rng.normal(0.0, noise_sigma_m, n).astype(np.float32)

@@ -460,31 +460,42 @@ class DepthSensor:
             win[closer] = s_hit[closer]
         return z
 
-    def measure(self, z_clean, centres_dpt, radius_m, rng):
-        """Sensor depth (mm, uint16) from the true marker-free depth (metres, distorted frame) and
-        the marker centres in the depth camera frame. Returns (depth_mm, patches): each patch is
-        ``(marker index, v, u, marker-free measurement in mm)`` for the corrupted pixels; the
-        marker-free measurement has the same bias and noise, without the marker."""
+    def _sense(self, z, draws):
+        """Bias, distance-dependent noise, flying pixels and grazing-angle dropouts of a true
+        z-depth image (metres), with the random draws given (so two images can share them)."""
         s, rig = self.rig.sensor, self.rig
-        z = self.add_markers(z_clean, centres_dpt, radius_m) if len(centres_dpt) else z_clean
         sigma = mm_to_m(s["depth_noise_mm"] + s["depth_noise_per_m2_mm"] * z ** 2)
-        noise = (rng.standard_normal(z.shape, dtype=np.float32) * sigma).astype(np.float32)
-        out = np.where(z > 0, rig.depth_scale * z + rig.depth_offset_m + noise, 0.0).astype(np.float32)
+        out = np.where(z > 0, rig.depth_scale * z + rig.depth_offset_m + draws["noise"] * sigma, 0.0).astype(np.float32)
         # flying pixels at depth discontinuities: a mix of the nearest and farthest neighbour
         k = np.ones((3, 3), np.uint8)
         z32 = z.astype(np.float32)
         hi = cv2.dilate(z32, k)
         lo = -cv2.dilate(-np.where(z32 > 0, z32, 10.0).astype(np.float32), k)
-        fly = (hi - lo > 0.05) & (z > 0) & (rng.random(z.shape, dtype=np.float32) < s["flying_pixel_prob"])
-        out[fly] = (lo + rng.random(z.shape, dtype=np.float32) * (hi - lo))[fly]
+        fly = (hi - lo > 0.05) & (z > 0) & (draws["fly"] < s["flying_pixel_prob"])
+        out[fly] = (lo + draws["mix"] * (hi - lo))[fly]
         # missing pixels at grazing angles (surface normal from the depth gradient)
         P = (self.rays * z[..., None]).astype(np.float32)
         n = np.cross(np.gradient(P, axis=1), np.gradient(P, axis=0))
         cos = np.abs(np.sum(n * self.rays, -1)) / (np.linalg.norm(n, axis=-1) * self.ray_norm + 1e-12)
         ang = np.rad2deg(np.arccos(np.clip(cos, 0, 1)))
         p_drop = np.clip((ang - s["grazing_start_deg"]) / 15.0, 0, 1)
-        out[(rng.random(z.shape, dtype=np.float32) < p_drop) & ~fly] = 0.0
+        out[(draws["graze"] < p_drop) & ~fly] = 0.0
         out[(out < s["depth_min_m"]) | (out > s["depth_max_m"])] = 0.0
+        return out
+
+    def measure(self, z_clean, centres_dpt, radius_m, rng):
+        """Sensor depth (mm, uint16) from the true marker-free depth (metres, distorted frame) and
+        the marker centres in the depth camera frame. Returns (depth_mm, patches): each patch is
+        ``(marker index, v, u, marker-free measurement in mm)`` for the corrupted pixels; the
+        marker-free measurement is the same sensor model, with the same random draws, applied to
+        the scene without markers."""
+        s, rig = self.rig.sensor, self.rig
+        z = self.add_markers(z_clean, centres_dpt, radius_m) if len(centres_dpt) else z_clean
+        draws = {"noise": rng.standard_normal(z.shape, dtype=np.float32), "fly": rng.random(z.shape, dtype=np.float32),
+                 "mix": rng.random(z.shape, dtype=np.float32), "graze": rng.random(z.shape, dtype=np.float32)}
+        out = self._sense(z, draws)
+        # the same measurement of the marker-free scene (same random draws), for the truth
+        clean_out = self._sense(z_clean, draws) if len(centres_dpt) else out
         # retro-reflective artefacts around every marker the depth camera sees (within 1 cm)
         patches = []
         H, W = z.shape
@@ -506,9 +517,7 @@ class DepthSensor:
             patch = np.where(hole | (out[sl] == 0), 0.0, np.clip(out[sl] + spike, 0, None))
             out[sl] = patch
             vv, uu = (a.ravel() for a in np.mgrid[v0:v1, u0:u1])
-            zc = z_clean[vv, uu]
-            clean = np.where(zc > 0, rig.depth_scale * zc + rig.depth_offset_m + noise[vv, uu], 0.0)
-            patches.append((m, vv, uu, depth_m_to_mm(clean)))
+            patches.append((m, vv, uu, depth_m_to_mm(clean_out[vv, uu])))
         return depth_m_to_mm(out), patches
 
 

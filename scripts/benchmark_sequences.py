@@ -1,0 +1,79 @@
+#!/usr/bin/env python
+"""Read and write throughput of a packaged zarr sequence against the naive PNG-folder layout
+(the authors' release layout), measured in the same run on the same frames.
+
+    .venv/bin/python scripts/benchmark_sequences.py results/sequences/dog/interaction_hard.zarr
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from sixdof.exchange import export_release
+from sixdof.sequences import open_sequence, write_sequence
+
+
+def du(path: Path) -> int:
+    return sum(f.stat().st_size for f in Path(path).rglob("*") if f.is_file())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("store")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--out", default="results/benchmarks/sequence_io.json")
+    args = ap.parse_args()
+    src = open_sequence(args.store)
+    n = len(src)
+    rgb, depth = src.rgb(slice(None)), src.depth_mm(slice(None))
+    extra = {"depth_corrected_mask": src.group["depth_corrected_mask"][...]}
+    res = {"store": args.store, "frames": n, "image": list(rgb.shape[1:3])}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        t = []
+        for k in range(args.repeat):
+            p = tmp / f"w{k}.zarr"
+            t0 = time.perf_counter()
+            write_sequence(p, rgb, depth, src.poses, src.valid, src.timestamps, src.intrinsics, src.attrs, extra)
+            t.append(time.perf_counter() - t0)
+        res["zarr_write_fps"] = n / min(t)
+        res["zarr_bytes"] = du(tmp / "w0.zarr")
+        t = []
+        for k in range(args.repeat):
+            t0 = time.perf_counter()
+            export_release(args.store, tmp / f"png{k}")
+            t.append(time.perf_counter() - t0)
+        res["png_write_fps"] = n / min(t)
+        png_dir = next((tmp / "png0").iterdir())
+        res["png_bytes"] = du(png_dir)
+        t_z, t_p = [], []
+        for _ in range(args.repeat):
+            s = open_sequence(tmp / "w0.zarr")
+            t0 = time.perf_counter()
+            for i in range(n):
+                s.rgb(i), s.depth_mm(i)
+            t_z.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            for i in range(n):
+                cv2.imread(str(png_dir / f"{i}.png"), cv2.IMREAD_COLOR)
+                cv2.imread(str(png_dir / f"{i}d.png"), cv2.IMREAD_UNCHANGED)
+            t_p.append(time.perf_counter() - t0)
+        res["zarr_read_fps"] = n / min(t_z)
+        res["png_read_fps"] = n / min(t_p)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(res, indent=2) + "\n")
+    print(f"{n} frames of {res['image'][1]}x{res['image'][0]}")
+    print(f"{'':10s} {'write fps':>10s} {'read fps':>10s} {'MiB':>8s}")
+    print(f"{'zarr':10s} {res['zarr_write_fps']:10.1f} {res['zarr_read_fps']:10.1f} {res['zarr_bytes'] / 2**20:8.1f}")
+    print(f"{'PNG folder':10s} {res['png_write_fps']:10.1f} {res['png_read_fps']:10.1f} {res['png_bytes'] / 2**20:8.1f}")
+
+
+if __name__ == "__main__":
+    main()

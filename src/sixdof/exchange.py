@@ -1,0 +1,269 @@
+"""Exchange with other layouts: the authors' public release and the BOP format.
+
+Release layout (REFERENCE.md section 2), one folder per sequence ``{object}_{sequence}/``:
+``{i}.png`` (8-bit RGB), ``{i}d.png`` (16-bit depth, mm, 0 = missing), ``poses.npy`` (N x 16,
+row-major object-to-camera, metres, **OpenGL** camera frame), ``camera.json`` (``focalX, focalY,
+centerX, centerY, width, height, distortion``), ``meta_data.json``, and the evaluation file
+``ground_truth_pose.csv`` (16 values a row, header). The model is ``{object}/geometry.ply``.
+
+BOP layout: per scene ``scene_camera.json`` (``cam_K`` row-major, ``depth_scale`` = mm per depth
+unit), ``scene_gt.json`` (``obj_id``, ``cam_R_m2c`` row-major, ``cam_t_m2c`` in mm),
+``scene_gt_info.json``, ``rgb/``, ``depth/``, ``mask_visib/`` with ``{im_id:06d}.png``; models in
+mm as ``models/obj_{id:06d}.ply`` with ``models_info.json``. OpenCV camera frame.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from . import atomic
+from .camera import Intrinsics
+from .geometry import m_to_mm, mm_to_m, opencv_to_opengl, opengl_to_opencv
+from .sequences import open_sequence, write_sequence
+
+
+class ExchangeFormatError(ValueError):
+    """A foreign dataset folder that cannot be read; the message names the file."""
+
+
+def _png(path, img):
+    ok, buf = cv2.imencode(".png", img)
+    atomic.write_bytes(path, buf.tobytes())
+
+
+def _read_png(path, flags=cv2.IMREAD_UNCHANGED):
+    img = cv2.imread(str(path), flags)
+    if img is None:
+        raise ExchangeFormatError(f"{path}: unreadable or missing PNG")
+    return img
+
+
+def write_pose_csv(path, poses) -> None:
+    """``prediction_pose.csv`` / ``ground_truth_pose.csv``: a header, then 16 values a row."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([f"T{i}{j}" for i in range(4) for j in range(4)])
+    for T in np.asarray(poses).reshape(-1, 16):
+        w.writerow([repr(float(x)) for x in T])
+    atomic.write_text(path, buf.getvalue())
+
+
+def read_pose_csv(path) -> np.ndarray:
+    path = Path(path)
+    try:
+        rows = list(csv.reader(io.StringIO(path.read_text())))
+    except FileNotFoundError:
+        raise ExchangeFormatError(f"{path}: pose file not found") from None
+    data = rows[1:] if rows and not _is_number(rows[0][0]) else rows
+    try:
+        arr = np.array([[float(x) for x in r] for r in data if r], dtype=np.float64)
+    except ValueError:
+        raise ExchangeFormatError(f"{path}: non-numeric pose values") from None
+    if arr.ndim != 2 or arr.shape[1] != 16:
+        raise ExchangeFormatError(f"{path}: expected 16 values a row, got shape {arr.shape}")
+    return arr.reshape(-1, 4, 4)
+
+
+def _is_number(s) -> bool:
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False
+
+
+# ------------------------------------------------------------------------------- release
+def export_release(store, out_root, mesh_path=None) -> Path:
+    """Write a packaged sequence in the release layout under ``out_root``. Invalid frames get an
+    identity pose in ``poses.npy`` and are listed in ``meta_data.json``."""
+    seq = open_sequence(store)
+    obj, name = seq.object, seq.name
+    out = Path(out_root) / f"{obj}_{name}"
+    with atomic.atomic_path(out) as tmp:
+        tmp.mkdir(parents=True)
+        for i in range(len(seq)):
+            _png(tmp / f"{i}.png", cv2.cvtColor(seq.rgb(i), cv2.COLOR_RGB2BGR))
+            _png(tmp / f"{i}d.png", seq.depth_mm(i))
+        poses = np.where(seq.valid[:, None, None], seq.poses, np.eye(4))
+        gl = opencv_to_opengl(poses)
+        np.save(tmp / "poses.npy", gl.reshape(len(seq), 16))
+        write_pose_csv(tmp / "ground_truth_pose.csv", gl)
+        intr = seq.intrinsics
+        atomic.write_json(tmp / "camera.json", {"focalX": intr.fx, "focalY": intr.fy, "centerX": intr.cx, "centerY": intr.cy,
+                                                "width": intr.width, "height": intr.height, "distortion": list(intr.dist)})
+        atomic.write_json(tmp / "meta_data.json", {"object": obj, "sequence": name, "fps": seq.attrs.get("fps"),
+                                                   "timestamps_s": seq.timestamps.tolist(),
+                                                   "invalid_frames": np.nonzero(~seq.valid)[0].tolist(),
+                                                   "pose_convention": "row-major object-to-camera, metres, OpenGL camera frame"})
+    if mesh_path is not None:
+        from .meshes import load_mesh
+
+        mesh = load_mesh(mesh_path)
+        mdir = Path(out_root) / obj
+        mdir.mkdir(parents=True, exist_ok=True)
+        atomic.write_bytes(mdir / "geometry.ply", mesh.export(file_type="ply"))
+    return out
+
+
+def export_release_dataset(stores, meshes_by_object: dict, out_root) -> Path:
+    """Every store in the release layout, plus ``{object}/geometry.ply`` for each object."""
+    out_root = Path(out_root)
+    with atomic.atomic_path(out_root) as tmp:
+        tmp.mkdir(parents=True)
+        for store in stores:
+            export_release(store, tmp)
+        for obj, mesh in meshes_by_object.items():
+            from .meshes import load_mesh
+
+            (tmp / obj).mkdir(exist_ok=True)
+            atomic.write_bytes(tmp / obj / "geometry.ply", load_mesh(mesh).export(file_type="ply"))
+    return out_root
+
+
+def release_sequences(release_dir, pattern: str) -> list[tuple[str, str]]:
+    """``(object, sequence)`` of every ``{object}_{sequence}`` folder of a release whose sequence
+    name matches ``pattern`` (the paper's names)."""
+    import re
+
+    out = []
+    for d in sorted(Path(release_dir).iterdir()) if Path(release_dir).is_dir() else []:
+        m = re.fullmatch(rf"([a-z][a-z0-9_]*?)_({pattern})", d.name)
+        if d.is_dir() and m:
+            out.append((m.group(1), m.group(2)))
+    return out
+
+
+def import_release(seq_dir, out_store, fps: float = 30.0) -> Path:
+    """Package a sequence folder of the release layout into the zarr format."""
+    seq_dir = Path(seq_dir)
+    if not seq_dir.is_dir():
+        raise ExchangeFormatError(f"{seq_dir}: no such sequence folder")
+    try:
+        cam = json.loads((seq_dir / "camera.json").read_text())
+        intr = Intrinsics(cam["focalX"], cam["focalY"], cam["centerX"], cam["centerY"], int(cam["width"]),
+                          int(cam["height"]), tuple(cam.get("distortion") or (0.0,) * 5))
+    except FileNotFoundError:
+        raise ExchangeFormatError(f"{seq_dir / 'camera.json'}: not found") from None
+    except (KeyError, ValueError, json.JSONDecodeError) as exc:
+        raise ExchangeFormatError(f"{seq_dir / 'camera.json'}: malformed ({exc})") from None
+    try:
+        flat = np.load(seq_dir / "poses.npy")
+    except FileNotFoundError:
+        raise ExchangeFormatError(f"{seq_dir / 'poses.npy'}: not found") from None
+    if flat.ndim != 2 or flat.shape[1] != 16:
+        raise ExchangeFormatError(f"{seq_dir / 'poses.npy'}: expected shape (N, 16), got {flat.shape}")
+    n = len(flat)
+    meta = {}
+    if (seq_dir / "meta_data.json").is_file():
+        meta = json.loads((seq_dir / "meta_data.json").read_text())
+    rgb = np.stack([cv2.cvtColor(_read_png(seq_dir / f"{i}.png", cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB) for i in range(n)])
+    depth = np.stack([_read_png(seq_dir / f"{i}d.png") for i in range(n)])
+    if depth.dtype != np.uint16:
+        raise ExchangeFormatError(f"{seq_dir}: depth PNGs must be 16-bit (mm), got {depth.dtype}")
+    poses = opengl_to_opencv(flat.reshape(n, 4, 4))
+    valid = np.all(np.isfinite(flat), axis=1)
+    valid[meta.get("invalid_frames", [])] = False
+    times = np.array(meta["timestamps_s"]) if "timestamps_s" in meta else np.arange(n) / fps
+    obj, _, name = seq_dir.name.partition("_")
+    attrs = {"object": meta.get("object", obj), "sequence": meta.get("sequence", name), "fps": meta.get("fps") or fps,
+             "provenance": {"imported_from": str(seq_dir), "layout": "authors' release"}}
+    from .scenarios import parse_sequence
+
+    try:
+        attrs.update(parse_sequence(attrs["sequence"]))
+    except ValueError:
+        attrs.update({"scenario": "unknown", "params": {}})
+    return write_sequence(out_store, rgb, depth, np.where(valid[:, None, None], poses, np.eye(4)), valid, times, intr, attrs)
+
+
+# ----------------------------------------------------------------------------------- BOP
+def export_bop(stores, meshes_by_object: dict, out_root, mask_tolerance_mm: float = 15.0) -> Path:
+    """Write sequences as BOP scenes (one scene per sequence, numbered in order) with models in
+    mm. ``mask_visib``: the rendered object where the observed depth is missing or not more than
+    ``mask_tolerance_mm`` in front of it."""
+    from .meshes import load_mesh, mesh_info
+    from .render import get_renderer
+
+    out_root = Path(out_root)
+    obj_ids = {o: k + 1 for k, o in enumerate(sorted(meshes_by_object))}
+    r = get_renderer()
+    with atomic.atomic_path(out_root) as tmp:
+        (tmp / "models").mkdir(parents=True)
+        info = {}
+        for o, k in obj_ids.items():
+            m = load_mesh(meshes_by_object[o])
+            r.add_mesh(f"bop_{o}", m)
+            mi = mesh_info(m)
+            mm = m.copy()
+            mm.apply_scale(m_to_mm(1.0))
+            atomic.write_bytes(tmp / "models" / f"obj_{k:06d}.ply", mm.export(file_type="ply"))
+            lo, size = m_to_mm(mi["min_m"]), m_to_mm(mi["size_m"])
+            info[str(k)] = {"diameter": float(m_to_mm(mi["diameter_m"])), "min_x": lo[0], "min_y": lo[1], "min_z": lo[2],
+                            "size_x": size[0], "size_y": size[1], "size_z": size[2], "object": o}
+        atomic.write_json(tmp / "models" / "models_info.json", info)
+        scenes = {}
+        for s_id, store in enumerate(stores, start=1):
+            seq = open_sequence(store)
+            sd = tmp / f"{s_id:06d}"
+            for sub in ("rgb", "depth", "mask_visib"):
+                (sd / sub).mkdir(parents=True)
+            K = seq.intrinsics.K
+            cams, gts, gt_info = {}, {}, {}
+            for i in range(len(seq)):
+                _png(sd / "rgb" / f"{i:06d}.png", cv2.cvtColor(seq.rgb(i), cv2.COLOR_RGB2BGR))
+                d_mm = seq.depth_mm(i)
+                _png(sd / "depth" / f"{i:06d}.png", d_mm)
+                cams[str(i)] = {"cam_K": K.ravel().tolist(), "depth_scale": 1.0}
+                if not seq.valid[i]:
+                    gts[str(i)] = []
+                    gt_info[str(i)] = []
+                    continue
+                T = seq.poses[i]
+                gts[str(i)] = [{"obj_id": obj_ids[seq.object], "cam_R_m2c": T[:3, :3].ravel().tolist(),
+                                "cam_t_m2c": m_to_mm(T[:3, 3]).tolist()}]
+                res = r.render([(f"bop_{seq.object}", T)], seq.intrinsics, rgb=False)
+                full = res.mask > 0
+                obs = d_mm.astype(np.float64)
+                vis = full & ((obs == 0) | (obs >= m_to_mm(res.depth) - mask_tolerance_mm))
+                _png(sd / "mask_visib" / f"{i:06d}_000000.png", (vis * 255).astype(np.uint8))
+                gt_info[str(i)] = [{"bbox_obj": _bbox(full), "bbox_visib": _bbox(vis), "px_count_all": int(full.sum()),
+                                    "px_count_valid": int((full & (obs > 0)).sum()), "px_count_visib": int(vis.sum()),
+                                    "visib_fract": float(vis.sum() / max(1, full.sum()))}]
+            atomic.write_json(sd / "scene_camera.json", cams)
+            atomic.write_json(sd / "scene_gt.json", gts)
+            atomic.write_json(sd / "scene_gt_info.json", gt_info)
+            scenes[f"{s_id:06d}"] = {"object": seq.object, "sequence": seq.name}
+        atomic.write_json(tmp / "scenes.json", scenes)
+    return out_root
+
+
+def _bbox(mask):
+    vv, uu = np.nonzero(mask)
+    if not len(vv):
+        return [-1, -1, 0, 0]
+    return [int(uu.min()), int(vv.min()), int(uu.max() - uu.min() + 1), int(vv.max() - vv.min() + 1)]
+
+
+def read_bop_scene(scene_dir):
+    """``(rgb (N, H, W, 3), depth_mm (N, H, W), poses (N, 4, 4) metres with NaN where no GT,
+    K (3, 3))`` of one BOP scene written by :func:`export_bop`."""
+    scene_dir = Path(scene_dir)
+    cams = json.loads((scene_dir / "scene_camera.json").read_text())
+    gts = json.loads((scene_dir / "scene_gt.json").read_text())
+    ids = sorted(int(k) for k in cams)
+    rgb = np.stack([cv2.cvtColor(_read_png(scene_dir / "rgb" / f"{i:06d}.png", cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB) for i in ids])
+    depth = np.stack([_read_png(scene_dir / "depth" / f"{i:06d}.png") * np.float64(cams[str(i)]["depth_scale"]) for i in ids])
+    poses = np.full((len(ids), 4, 4), np.nan)
+    for n, i in enumerate(ids):
+        if gts[str(i)]:
+            g = gts[str(i)][0]
+            poses[n] = np.eye(4)
+            poses[n, :3, :3] = np.array(g["cam_R_m2c"]).reshape(3, 3)
+            poses[n, :3, 3] = mm_to_m(g["cam_t_m2c"])
+    K = np.array(cams[str(ids[0])]["cam_K"]).reshape(3, 3)
+    return rgb, depth.astype(np.uint16), poses, K

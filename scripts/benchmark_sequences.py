@@ -8,13 +8,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import tempfile
 import time
 from pathlib import Path
 
 import cv2
-import numpy as np
 
 from sixdof.exchange import export_release
 from sixdof.sequences import open_sequence, write_sequence

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from . import atomic
-from .geometry import inverse, m_to_mm
+from .geometry import inverse, m_to_mm, mm_to_m
 from .ground_truth import read_poses
 from .metrics import pose_errors
 from .scenarios import parse_sequence
@@ -102,7 +102,7 @@ def marker_patch_errors(markers_npz, truth_frames_npz, correction: dict) -> dict
     if not hits:
         return out
     k = np.array([h[0] for h in hits])
-    clean = apply_depth_correction(np.array([h[1] for h in hits]) / 1000.0, correction)
+    clean = apply_depth_correction(mm_to_m([h[1] for h in hits]), correction)
     on = m["on_object"][k]
     for name in ("before", "ours", "telea"):
         x = m[f"{name}_m"][k]

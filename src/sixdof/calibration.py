@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .geometry import fit_rigid, inverse, make_pose, pose_from_rotvec, transform_points
+from .geometry import fit_rigid, inverse, m_to_mm, make_pose, pose_from_rotvec, rotvec_of, transform_points
 
 
 class CalibrationError(ValueError):
@@ -195,7 +195,7 @@ def icp_point_to_plane(model_pts, model_nrm, views, T_init, max_dist_m=0.01, n_i
         dist, idx = cKDTree(Pm).query(Q, distance_upper_bound=thr)
         ok = np.isfinite(dist)
         if ok.sum() < min_points:
-            raise CalibrationError(f"ICP: {ok.sum()} matched points within {thr * 1000:.1f} mm; "
+            raise CalibrationError(f"ICP: {ok.sum()} matched points within {m_to_mm(thr):.1f} mm; "
                                    "the initial alignment is too far off")
         q, p, n = Q[ok], Pm[idx[ok]], Nm[idx[ok]]
         r = np.sum((p - q) * n, axis=1)  # signed point-to-plane distance of model to observation
@@ -234,16 +234,9 @@ def icp_candidates(model_pts, model_nrm, views, T_centroid, rotations, max_dist_
     distinct = []
     for cand in found:
         if all(np.linalg.norm(cand[1][:3, 3] - d[1][:3, 3]) > 0.003
-               or np.linalg.norm(_relative_rotvec(cand[1], d[1])) > np.deg2rad(3) for d in distinct):
+               or np.linalg.norm(rotvec_of(inverse(cand[1]) @ d[1])) > np.deg2rad(3) for d in distinct):
             distinct.append(cand)
     return distinct
-
-
-def _relative_rotvec(T1, T2):
-    """Rotation vector of ``R1^T R2``."""
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_matrix(T1[:3, :3].T @ T2[:3, :3]).as_rotvec()
 
 
 def icp_global(model_pts, model_nrm, views, T_centroid, rotations, max_dist_m=0.02):

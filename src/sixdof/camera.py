@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 import cv2
 import numpy as np
 
-from .geometry import transform_points
+from .geometry import MM_PER_M, transform_points
 
 
 @dataclass(frozen=True)
@@ -169,13 +169,13 @@ def depth_mm_to_m(depth_mm) -> np.ndarray:
     d = np.asarray(depth_mm)
     if d.dtype != np.uint16:
         raise TypeError(f"depth in millimetres must be uint16, got {d.dtype}")
-    return d.astype(np.float32) / np.float32(1000.0)
+    return d.astype(np.float32) / np.float32(MM_PER_M)
 
 
 def depth_m_to_mm(depth_m) -> np.ndarray:
     """float depth in metres (0 or NaN = missing) -> uint16 millimetres, rounded, clipped to 65.535 m."""
     d = np.nan_to_num(np.asarray(depth_m, dtype=np.float64), nan=0.0)
-    return np.clip(np.rint(d * 1000.0), 0, np.iinfo(np.uint16).max).astype(np.uint16)
+    return np.clip(np.rint(d * MM_PER_M), 0, np.iinfo(np.uint16).max).astype(np.uint16)
 
 
 def register_depth(depth_src_m, intr_src: Intrinsics, intr_dst: Intrinsics, T_src_to_dst,

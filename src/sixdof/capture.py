@@ -21,6 +21,7 @@ from . import atomic, kinect, vicon
 from .calibration import (CalibrationError, apply_depth_correction, board_from_corners, detect_checkerboard,
                           fit_depth_correction, fit_sphere, icp_candidates, icp_point_to_plane, solve_pnp)
 from .camera import depth_mm_to_m, depth_to_points, normalized_rays, project
+from .images import write_png
 from .geometry import inverse, m_to_mm, make_pose, mm_to_m, pose_from_euler, transform_points
 
 log = logging.getLogger("sixdof.capture")
@@ -405,5 +406,4 @@ def _overlay(rec, chain, object_id, mesh, T_obj_to_objm, path, n_views: int = 3)
                 img = img[y0:y1, x0:x1]
         tiles.append(cv2.resize(img, (int(img.shape[1] * 300 / img.shape[0]), 300)))
     sheet = np.concatenate(tiles, axis=1)
-    ok, png = cv2.imencode(".png", cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
-    atomic.write_bytes(path, png.tobytes())
+    write_png(path, sheet)

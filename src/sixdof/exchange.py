@@ -23,17 +23,13 @@ import numpy as np
 
 from . import atomic
 from .camera import Intrinsics
+from .images import write_png
 from .geometry import m_to_mm, mm_to_m, opencv_to_opengl, opengl_to_opencv
 from .sequences import open_sequence, write_sequence
 
 
 class ExchangeFormatError(ValueError):
     """A foreign dataset folder that cannot be read; the message names the file."""
-
-
-def _png(path, img):
-    ok, buf = cv2.imencode(".png", img)
-    atomic.write_bytes(path, buf.tobytes())
 
 
 def _read_png(path, flags=cv2.IMREAD_UNCHANGED):
@@ -87,8 +83,8 @@ def export_release(store, out_root, mesh_path=None) -> Path:
     with atomic.atomic_path(out) as tmp:
         tmp.mkdir(parents=True)
         for i in range(len(seq)):
-            _png(tmp / f"{i}.png", cv2.cvtColor(seq.rgb(i), cv2.COLOR_RGB2BGR))
-            _png(tmp / f"{i}d.png", seq.depth_mm(i))
+            write_png(tmp / f"{i}.png", seq.rgb(i))
+            write_png(tmp / f"{i}d.png", seq.depth_mm(i))
         poses = np.where(seq.valid[:, None, None], seq.poses, np.eye(4))
         gl = opencv_to_opengl(poses)
         np.save(tmp / "poses.npy", gl.reshape(len(seq), 16))
@@ -101,13 +97,16 @@ def export_release(store, out_root, mesh_path=None) -> Path:
                                                    "invalid_frames": np.nonzero(~seq.valid)[0].tolist(),
                                                    "pose_convention": "row-major object-to-camera, metres, OpenGL camera frame"})
     if mesh_path is not None:
-        from .meshes import load_mesh
-
-        mesh = load_mesh(mesh_path)
-        mdir = Path(out_root) / obj
-        mdir.mkdir(parents=True, exist_ok=True)
-        atomic.write_bytes(mdir / "geometry.ply", mesh.export(file_type="ply"))
+        _write_geometry(mesh_path, Path(out_root) / obj)
     return out
+
+
+def _write_geometry(mesh_path, obj_dir) -> None:
+    """``{object}/geometry.ply`` of the release layout (metres)."""
+    from .meshes import load_mesh
+
+    Path(obj_dir).mkdir(parents=True, exist_ok=True)
+    atomic.write_bytes(Path(obj_dir) / "geometry.ply", load_mesh(mesh_path).export(file_type="ply"))
 
 
 def export_release_dataset(stores, meshes_by_object: dict, out_root) -> Path:
@@ -118,10 +117,7 @@ def export_release_dataset(stores, meshes_by_object: dict, out_root) -> Path:
         for store in stores:
             export_release(store, tmp)
         for obj, mesh in meshes_by_object.items():
-            from .meshes import load_mesh
-
-            (tmp / obj).mkdir(exist_ok=True)
-            atomic.write_bytes(tmp / obj / "geometry.ply", load_mesh(mesh).export(file_type="ply"))
+            _write_geometry(mesh, tmp / obj)
     return out_root
 
 
@@ -215,9 +211,9 @@ def export_bop(stores, meshes_by_object: dict, out_root, mask_tolerance_mm: floa
             K = seq.intrinsics.K
             cams, gts, gt_info = {}, {}, {}
             for i in range(len(seq)):
-                _png(sd / "rgb" / f"{i:06d}.png", cv2.cvtColor(seq.rgb(i), cv2.COLOR_RGB2BGR))
+                write_png(sd / "rgb" / f"{i:06d}.png", seq.rgb(i))
                 d_mm = seq.depth_mm(i)
-                _png(sd / "depth" / f"{i:06d}.png", d_mm)
+                write_png(sd / "depth" / f"{i:06d}.png", d_mm)
                 cams[str(i)] = {"cam_K": K.ravel().tolist(), "depth_scale": 1.0}
                 if not seq.valid[i]:
                     gts[str(i)] = []
@@ -230,7 +226,7 @@ def export_bop(stores, meshes_by_object: dict, out_root, mask_tolerance_mm: floa
                 full = res.mask > 0
                 obs = d_mm.astype(np.float64)
                 vis = full & ((obs == 0) | (obs >= m_to_mm(res.depth) - mask_tolerance_mm))
-                _png(sd / "mask_visib" / f"{i:06d}_000000.png", (vis * 255).astype(np.uint8))
+                write_png(sd / "mask_visib" / f"{i:06d}_000000.png", (vis * 255).astype(np.uint8))
                 gt_info[str(i)] = [{"bbox_obj": _bbox(full), "bbox_visib": _bbox(vis), "px_count_all": int(full.sum()),
                                     "px_count_valid": int((full & (obs > 0)).sum()), "px_count_visib": int(vis.sum()),
                                     "visib_fract": float(vis.sum() / max(1, full.sum()))}]

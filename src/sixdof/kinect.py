@@ -22,6 +22,7 @@ import numpy as np
 from . import atomic
 from .camera import Intrinsics
 from .geometry import is_pose
+from .images import write_png
 
 TICK_S = 0.000125  # Kinect V2 timestamps count 0.125 ms ticks
 STREAMS = ("color", "depth")
@@ -114,15 +115,13 @@ def frame_path(session_dir, stream: str, index: int) -> Path:
 
 
 def write_color(path, rgb: np.ndarray) -> None:
-    ok, png = cv2.imencode(".png", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_PNG_COMPRESSION, 1])
-    atomic.write_bytes(path, png.tobytes())
+    write_png(path, rgb, compression=1)
 
 
 def write_depth(path, depth_mm: np.ndarray) -> None:
     if depth_mm.dtype != np.uint16:
         raise TypeError(f"{path}: depth must be uint16 millimetres, got {depth_mm.dtype}")
-    ok, png = cv2.imencode(".png", depth_mm, [cv2.IMWRITE_PNG_COMPRESSION, 1])
-    atomic.write_bytes(path, png.tobytes())
+    write_png(path, depth_mm, compression=1)
 
 
 def read_color(path, shape=None) -> np.ndarray:

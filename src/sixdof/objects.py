@@ -75,12 +75,12 @@ def prepare_object(mesh_path, info_path, points_path, preview_path, object_id: s
     """Derived data of one object for the later stages: ``model_info.json`` (diameter, extents in
     metres, as BOP's models_info), a uniform surface sample with normals (``.npz``: ``points_m``,
     ``normals``) and a preview PNG of six rendered views (to check appearance and scale by eye)."""
-    import cv2
     import numpy as np
 
     from . import atomic, meshes
     from .camera import Intrinsics
     from .geometry import make_pose, pose_from_euler
+    from .images import write_png
 
     mesh = meshes.load_mesh(mesh_path)
     info = {"id": object_id, "mesh": str(mesh_path), **meshes.mesh_info(mesh)}
@@ -104,8 +104,7 @@ def prepare_object(mesh_path, info_path, points_path, preview_path, object_id: s
         tile[res.mask == 0] = 255
         tiles.append(tile)
     sheet = np.concatenate([np.concatenate(tiles[:3], axis=1), np.concatenate(tiles[3:], axis=1)], axis=0)
-    ok, png = cv2.imencode(".png", cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
-    atomic.write_bytes(preview_path, png.tobytes())
+    write_png(preview_path, sheet)
     atomic.write_json(info_path, info)
     return info
 

@@ -19,7 +19,8 @@ import pandas as pd
 from . import atomic, kinect
 from .calibration import apply_depth_correction
 from .camera import PinholeToDistorted, depth_m_to_mm, depth_mm_to_m, register_depth
-from .geometry import inverse, mm_to_m
+from .geometry import inverse, m_to_mm, mm_to_m
+from .images import colourise_depth, write_png
 from .ground_truth import read_poses
 from .markers import inpaint_telea, remove_markers, visible_markers
 from .sequences import SequenceWriter
@@ -127,8 +128,6 @@ def config_hash(cfg: dict) -> str:
 
 def _marker_sheet(path, before, after, mask, pad: int = 25):
     """Depth before and after marker removal, and the corrected pixels, around the object."""
-    from .simulate import _colourise_depth
-
     if before is None:
         img = np.zeros((64, 192, 3), np.uint8)
     else:
@@ -137,11 +136,10 @@ def _marker_sheet(path, before, after, mask, pad: int = 25):
         c0, c1 = max(0, uu.min() - pad), min(mask.shape[1], uu.max() + pad)
         sl = (slice(r0, r1), slice(c0, c1))
         d = after[sl][after[sl] > 0]
-        lo, hi = (np.percentile(d, 2) * 1000 - 50, np.percentile(d, 98) * 1000 + 50) if len(d) else (400, 2500)
-        tiles = [_colourise_depth(depth_m_to_mm(x[sl]), lo, hi) for x in (before, after)]
+        lo, hi = (m_to_mm(np.percentile(d, 2)) - 50, m_to_mm(np.percentile(d, 98)) + 50) if len(d) else (400, 2500)
+        tiles = [colourise_depth(depth_m_to_mm(x[sl]), lo, hi) for x in (before, after)]
         tiles.append(np.repeat((mask[sl] * 255).astype(np.uint8)[..., None], 3, axis=2))
         img = np.concatenate(tiles, axis=1)
         scale = max(1, 240 // img.shape[0])
         img = cv2.resize(img, (img.shape[1] * scale, img.shape[0] * scale), interpolation=cv2.INTER_NEAREST)
-    ok, png = cv2.imencode(".png", cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
-    atomic.write_bytes(path, png.tobytes())
+    write_png(path, img)

@@ -32,6 +32,7 @@ from . import atomic, kinect, scene, vicon
 from .camera import Intrinsics, PinholeToDistorted, depth_m_to_mm, project
 from .geometry import (compose, fit_rigid, inverse, look_at, m_to_mm, make_pose, mm_to_m, pose_from_rotvec,
                        transform_points)
+from .images import colourise_depth, write_png
 from .scenarios import parse_sequence
 
 # Kinect V2 values used by the authors (REFERENCE.md): colour at 1920x1080, depth (libfreenect2).
@@ -725,24 +726,15 @@ def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, 
     return {"kinect_frames": n, "marker_patch_pixels": int(len(patches))}
 
 
-def _colourise_depth(d_mm, lo=400, hi=2500):
-    d = d_mm.astype(np.float32)
-    x = np.clip((d - lo) / (hi - lo) * 255, 0, 255).astype(np.uint8)
-    c = cv2.applyColorMap(x, cv2.COLORMAP_TURBO)
-    c[d_mm == 0] = 0
-    return cv2.cvtColor(c, cv2.COLOR_BGR2RGB)
-
-
 def _contact_sheet(path, colors, depths, tile_w=320):
     rows = []
     for col, dep in zip(colors, depths):
         h = int(round(col.shape[0] * tile_w / col.shape[1]))
         a = cv2.resize(col, (tile_w, h), interpolation=cv2.INTER_AREA)
-        b = cv2.resize(_colourise_depth(dep), (int(round(dep.shape[1] * h / dep.shape[0])), h), interpolation=cv2.INTER_NEAREST)
+        b = cv2.resize(colourise_depth(dep), (int(round(dep.shape[1] * h / dep.shape[0])), h), interpolation=cv2.INTER_NEAREST)
         rows.append(np.concatenate([a, b], axis=1))
     img = np.concatenate(rows, axis=0)
-    ok, png = cv2.imencode(".png", cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
-    atomic.write_bytes(path, png.tobytes())
+    write_png(path, img)
 
 
 def _vicon_contact_sheet(path, probe_xyz_m, title):

@@ -18,6 +18,7 @@ rule package_sequence:
         window_px=config["package"]["marker_window_px"],
         noise_mm=config["package"]["marker_noise_mm"],
         tol_m=config["package"]["visibility_tol_m"],
+        edge_px=config["package"]["marker_edge_px"],
         frames_per_shard=config["package"]["frames_per_shard"],
         seed=lambda wc: object_seed(f"markers:{wc.object}:{wc.sequence}"),
         config_hash=CONFIG_HASH,

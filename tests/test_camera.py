@@ -79,6 +79,22 @@ def test_register_plane_against_analytic():
     assert valid[200:340, 300:660].all()
 
 
+def test_register_carries_values_like_a_second_pass():
+    # a mask registered in the same pass equals registering the masked depth on its own, where
+    # the masked region is in front (a second pass cannot see what the first one hides)
+    src, dst = KINECT_DEPTH, KINECT_COLOR_HALF
+    depth = np.full(src.shape, 2.0, np.float32)
+    depth[150:250, 200:300] = 1.0
+    mask = np.zeros(src.shape, bool)
+    mask[150:250, 200:300] = True
+    T_d_to_c = g.pose_from_rotvec([0, np.deg2rad(2.0), 0], [0.052, 0, 0])
+    reg, reg_mask = register_depth(depth, src, dst, T_d_to_c, values=mask)
+    assert np.array_equal(reg, register_depth(depth, src, dst, T_d_to_c))
+    second = register_depth(np.where(mask, depth, 0.0), src, dst, T_d_to_c) > 0
+    assert reg_mask.dtype == bool and reg_mask.sum() > 1000
+    assert np.array_equal(reg_mask, second)
+
+
 def test_resized_and_cropped_intrinsics_project_consistently(rng):
     intr = Intrinsics(1081.37, 1081.37, 959.5, 539.5, 1920, 1080)
     half = intr.resized(960, 540)

@@ -1,7 +1,8 @@
 import numpy as np
+import pytest
 
 from sixdof.camera import Intrinsics, project
-from sixdof.markers import inpaint_telea, remove_markers, visible_markers
+from sixdof.markers import depth_edges, inpaint_telea, remove_markers, visible_markers
 
 INTR = Intrinsics(365.456, 365.456, 63.5, 63.5, 128, 128)
 
@@ -45,6 +46,24 @@ def test_removal_restores_the_patch_and_spares_background(rng):
     uv_edge = np.array([[20.0, 64.0]])
     fixed2, mask2, win2 = remove_markers(meas, rendered, uv_edge, [True], window=10)
     assert win2.sum() == 100 and mask2.sum() == 50 and np.array_equal(fixed2[win2 & ~mask2], meas[win2 & ~mask2])
+
+
+def test_silhouette_band_takes_the_render_only_where_the_measurement_agrees(rng):
+    true, rendered, meas, centre, patch = scene(rng)
+    band = depth_edges(rendered, width_px=2)
+    # the band is the two object columns/rows along the silhouette, nothing inside
+    assert band[64, 20] and band[64, 21] and not band[64, 22] and not band[64, 19]
+    assert band.sum() == 90 * 90 - 86 * 86
+    # a marker on the left edge: a measured background pixel in the band becomes a hole,
+    # an agreeing one takes the render, interior pixels take the render whatever was measured
+    meas = meas.copy()
+    meas[60, 20], meas[61, 20], meas[62, 24] = 2.0, 0.801, 1.3
+    fixed, mask, _ = remove_markers(meas, rendered, np.array([[20.0, 64.0]]), [True], window=10, noise_sigma_m=0.0)
+    assert fixed[60, 20] == 0.0 and mask[60, 20]
+    assert fixed[61, 20] == pytest.approx(0.8) and fixed[62, 24] == pytest.approx(0.8)
+    # edge_px = 0 trusts the render everywhere, as the paper does
+    fixed0, _, _ = remove_markers(meas, rendered, np.array([[20.0, 64.0]]), [True], window=10, noise_sigma_m=0.0, edge_px=0)
+    assert fixed0[60, 20] == pytest.approx(0.8)
 
 
 def test_telea_fills_holes_from_the_surroundings(rng):

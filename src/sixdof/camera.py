@@ -179,7 +179,7 @@ def depth_m_to_mm(depth_m) -> np.ndarray:
 
 
 def register_depth(depth_src_m, intr_src: Intrinsics, intr_dst: Intrinsics, T_src_to_dst,
-                   splat_px: int | None = None, rays=None) -> np.ndarray:
+                   splat_px: int | None = None, rays=None, values=None):
     """Re-project a depth image from a source camera into a destination camera (z-buffered).
 
     Each valid source pixel is back-projected, moved by ``T_src_to_dst`` and projected into the
@@ -187,8 +187,12 @@ def register_depth(depth_src_m, intr_src: Intrinsics, intr_dst: Intrinsics, T_sr
     may sample the scene more densely than the source (Kinect V2: depth 512x424 to colour), each
     point is splatted on a ``splat_px`` x ``splat_px`` footprint; the default is the ratio of the
     two cameras' focal lengths, rounded up. Returns (H_dst, W_dst) float32 z-depth in metres.
+
+    ``values`` (an (H_src, W_src) array, e.g. a mask) are carried along in the same pass: each
+    destination pixel takes the value of the source pixel that won its z-test (0 where none
+    landed), and ``(depth, registered values)`` is returned.
     """
-    pts, _ = depth_to_points(depth_src_m, intr_src, rays=rays)
+    pts, pix = depth_to_points(depth_src_m, intr_src, rays=rays)
     pts = transform_points(T_src_to_dst, pts)
     uv, z = project(pts, intr_dst)
     ok = np.isfinite(uv).all(axis=1) & (z > 0)
@@ -198,14 +202,27 @@ def register_depth(depth_src_m, intr_src: Intrinsics, intr_dst: Intrinsics, T_sr
     H, W = intr_dst.shape
     out = np.full(H * W, np.inf)
     offs = np.arange(splat_px) - (splat_px - 1) / 2.0
+    idx, zz, src = [], [], []
     for dv in offs:
         for du in offs:
             u = np.rint(uv[:, 0] + du).astype(np.int64)
             v = np.rint(uv[:, 1] + dv).astype(np.int64)
             inside = (u >= 0) & (u < W) & (v >= 0) & (v < H)
-            np.minimum.at(out, v[inside] * W + u[inside], z[inside])
-    out[~np.isfinite(out)] = 0.0
-    return out.reshape(H, W).astype(np.float32)
+            idx.append(v[inside] * W + u[inside])
+            zz.append(z[inside])
+            src.append(np.nonzero(inside)[0])
+    idx, zz = np.concatenate(idx), np.concatenate(zz)
+    np.minimum.at(out, idx, zz)
+    empty = ~np.isfinite(out)
+    out[empty] = 0.0
+    depth = out.reshape(H, W).astype(np.float32)
+    if values is None:
+        return depth
+    vals = np.asarray(values)[pix[:, 0], pix[:, 1]][ok]
+    win = zz == out[idx]
+    reg = np.zeros(H * W, vals.dtype)
+    reg[idx[win]] = vals[np.concatenate(src)[win]]
+    return depth, reg.reshape(H, W)
 
 
 def object_crop_window(t_obj_m, size_m: float, intr: Intrinsics):
@@ -220,6 +237,24 @@ def object_crop_window(t_obj_m, size_m: float, intr: Intrinsics):
     uc, vc = uv[0]
     side = intr.fx * size_m / t[2]
     return (uc + 0.5 - side / 2.0, vc + 0.5 - side / 2.0, side)
+
+
+def crop_image(img, window, out_px: int, fill=0):
+    """Nearest-neighbour resampling of the square ``window = (u0, v0, side_px)`` (top-left pixel
+    edge and side, full-image pixels, :func:`object_crop_window`) to ``out_px`` x ``out_px``;
+    outside the image takes ``fill``. Output pixel (i, j) samples the full-image pixel
+    :math:`\\lfloor u_0 + (j + 1/2)\\, s / n \\rfloor`, the same rays as
+    :meth:`Intrinsics.cropped`."""
+    img = np.asarray(img)
+    u0, v0, side = window
+    step = side / out_px
+    cols = np.floor(u0 + (np.arange(out_px) + 0.5) * step).astype(np.int64)
+    rows = np.floor(v0 + (np.arange(out_px) + 0.5) * step).astype(np.int64)
+    H, W = img.shape[:2]
+    ok_c, ok_r = (cols >= 0) & (cols < W), (rows >= 0) & (rows < H)
+    out = np.full((out_px, out_px) + img.shape[2:], fill, dtype=img.dtype)
+    out[np.ix_(ok_r, ok_c)] = img[np.ix_(rows[ok_r], cols[ok_c])]
+    return out
 
 
 class PinholeToDistorted:

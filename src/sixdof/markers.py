@@ -10,6 +10,13 @@ For each known marker (its centre from the Vicon, in the depth camera frame):
    pixels (outside the rendered object) are not touched, and neither are object pixels that
    something in front hides (beyond the paper, which had no occluder near its markers).
 
+Beyond the paper, pixels on a depth edge of the render (the silhouette, or a self-occlusion step)
+are not trusted to it: a ground-truth pose good to a fraction of a millimetre still moves the
+silhouette by a fraction of a pixel, so a pixel there may see the object or what lies behind it,
+and writing the object's depth into a background pixel costs the full depth step (up to a metre).
+An edge pixel of a window takes the render only where the measurement agrees with it (within
+``edge_tol_m``); otherwise it becomes a hole (0), as the sensor's own edges often are.
+
 The result comes with the mask of corrected pixels. :func:`inpaint_telea` is the naive
 alternative (OpenCV's Telea inpainting of the same pixels) for the marker report.
 """
@@ -54,11 +61,24 @@ def visible_markers(depth_m, centres_cam_m, intr: Intrinsics, window: int = 5, t
     return vis, uv
 
 
+def depth_edges(rendered_m, step_m: float = 0.03, width_px: int = 2):
+    """Pixels of a rendered depth image (0 = background) within ``width_px`` pixels (Chebyshev) of
+    a depth more than ``step_m`` farther (background counts as infinitely far): the silhouette and
+    the near side of self-occlusion steps."""
+    far = np.where(rendered_m > 0, rendered_m, np.float32(1e3)).astype(np.float32)
+    k = np.ones((2 * width_px + 1, 2 * width_px + 1), np.uint8)
+    return (rendered_m > 0) & (cv2.dilate(far, k) - far > step_m)
+
+
 def remove_markers(depth_m, rendered_m, marker_px, visible, window: int = 10, noise_sigma_m: float = 0.001,
-                   rng: np.random.Generator | None = None, occluder_m: float = 0.02):
+                   rng: np.random.Generator | None = None, occluder_m: float = 0.02, edge_tol_m: float = 0.02,
+                   edge_px: int = 2):
     """Replace the object pixels around each visible marker by the rendered object depth plus
-    Gaussian noise (``noise_sigma_m``). Returns ``(corrected depth, corrected mask, windows)``,
-    ``windows`` being the union of the visible markers' patches (object and background)."""
+    Gaussian noise (``noise_sigma_m``); edge pixels of the render keep the render only where the
+    measurement is within ``edge_tol_m`` of it, and become holes otherwise (``edge_px``: the
+    band's width, 0 to trust the render everywhere as the paper does). Returns
+    ``(corrected depth, corrected mask, windows)``: the mask holds every pixel changed (filled
+    or emptied), ``windows`` the union of the visible markers' patches (object and background)."""
     rng = rng or np.random.default_rng(0)
     out = np.array(depth_m, dtype=np.float32, copy=True)
     mask = np.zeros(out.shape, bool)
@@ -75,9 +95,12 @@ def remove_markers(depth_m, rendered_m, marker_px, visible, window: int = 10, no
         med = cv2.medianBlur(filled, 5)
         occluded = med < rendered_m - occluder_m
         mask = windows & (rendered_m > 0) & ~occluded
-    n = int(mask.sum())
-    if n:
-        out[mask] = rendered_m[mask] + rng.normal(0.0, noise_sigma_m, n).astype(np.float32)
+        edge = mask & depth_edges(rendered_m, width_px=edge_px) if edge_px > 0 else np.zeros_like(mask)
+        agree = np.abs(out - rendered_m) < edge_tol_m
+        fill = mask & ~(edge & ~agree)
+        n = int(fill.sum())
+        out[fill] = rendered_m[fill] + rng.normal(0.0, noise_sigma_m, n).astype(np.float32)
+        out[mask & ~fill] = 0.0
     return out, mask, windows
 
 

@@ -31,7 +31,7 @@ def _j(p):
 
 
 def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, gt_table, mesh_path, out_zarr,
-                     out_markers_npz, out_sheet_png, window_px: int = 10, noise_mm: float = 1.0, visibility_tol_m: float = 0.01,
+                     out_markers_npz, out_sheet_png, window_px: int = 10, noise_mm: float = 1.0, visibility_tol_m: float = 0.01, edge_px: int = 2,
                      seed: int = 0, frames_per_shard: int = 16, config_hash: str = "") -> dict:
     from .capture import Chain
     from .meshes import load_mesh
@@ -65,7 +65,8 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     attrs = {"object": obj, "sequence": seq, **parse_sequence(seq), "fps": float(1.0 / np.median(np.diff(t_color))) if n > 1 else 30.0,
              "provenance": {"raw": str(raw_dir), "kinect_calibration": _j(kinect_json), "sync": _j(sync_json),
                             "depth_correction": correction, "object_calibration": _j(objcal_json),
-                            "marker_removal": {"window_px": window_px, "noise_mm": noise_mm, "visibility_tol_m": visibility_tol_m},
+                            "marker_removal": {"window_px": window_px, "noise_mm": noise_mm, "visibility_tol_m": visibility_tol_m,
+                                               "edge_px": edge_px},
                             "config_hash": config_hash}}
     attrs["provenance"]["kinect_calibration"].pop("delta_s", None)
     with SequenceWriter(out_zarr, n, calib.color, attrs, frames_per_shard,
@@ -78,7 +79,7 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
                 m_dpt = markers_knt[i] @ T_c2d[:3, :3].T + T_c2d[:3, 3]
                 m_dpt = m_dpt[np.isfinite(m_dpt).all(axis=1)]
                 vis, uv = visible_markers(z, m_dpt, calib.depth, tol_m=visibility_tol_m)
-                fixed, mask, windows = remove_markers(z, rendered, uv, vis, window_px, mm_to_m(noise_mm), rng)
+                fixed, mask, windows = remove_markers(z, rendered, uv, vis, window_px, mm_to_m(noise_mm), rng, edge_px=edge_px)
                 object_px[i], corrected_px[i] = int((rendered > 0).sum()), int(mask.sum())
                 if mask.sum() > best[0]:
                     best = (int(mask.sum()), z.copy(), fixed.copy(), mask.copy())
@@ -89,9 +90,8 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
                     vv, uu = np.nonzero(windows)
                     rows.append(np.column_stack([np.full(len(vv), i), vv, uu, rendered[vv, uu] > 0,
                                                  z[vv, uu], fixed[vv, uu], telea[vv, uu]]))
-            reg = register_depth(fixed, calib.depth, calib.color, calib.T_depth_to_color, rays=mapper.rays[..., :2])
-            reg_mask = register_depth(np.where(mask, fixed, 0.0), calib.depth, calib.color, calib.T_depth_to_color,
-                                      rays=mapper.rays[..., :2]) > 0
+            reg, reg_mask = register_depth(fixed, calib.depth, calib.color, calib.T_depth_to_color,
+                                           rays=mapper.rays[..., :2], values=mask)
             w.append(rec.color(i), depth_m_to_mm(reg), poses[i] if valid[i] else np.eye(4), bool(valid[i]), t_color[i],
                      depth_corrected_mask=reg_mask)
     pix = np.concatenate(rows) if rows else np.zeros((0, 7))

@@ -56,7 +56,7 @@ class SequenceFormatError(ValueError):
 def _compressor():
     import zarr
 
-    return zarr.codecs.BloscCodec(cname="zstd", clevel=3, shuffle="shuffle")
+    return zarr.codecs.BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
 
 
 class SequenceWriter:

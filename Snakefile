@@ -16,6 +16,8 @@ include: "rules/ground_truth.smk"
 include: "rules/package.smk"
 include: "rules/exchange.smk"
 include: "rules/accuracy.smk"
+include: "rules/synth.smk"
+include: "rules/train.smk"
 
 
 rule all:
@@ -28,3 +30,5 @@ rule all:
         rules.accuracy.input,
         rules.package.input,
         rules.markers.input,
+        rules.synth.input,
+        rules.train.input,

@@ -19,3 +19,20 @@ simulate:
   # shortened sequences: stability keeps 10 scored frames after the 20 skipped ones
   durations_s: {stability: 1.0, occlusion: 1.0, interaction: 2.0, objcal: 0.3, depth_target: 0.2, checkerboard: 4.0, pivot: 4.0}
   depth_target_distances_m: [0.6, 0.9, 1.2, 1.5, 1.8]
+synth:
+  # sized for 2 CPU cores: small crops, a few thousand pairs per object (the paper: 150 px, 200k)
+  pairs_per_object: 1200
+  crop_px: 48
+  sampler: paper
+  dt_mm: 30
+  dr_deg: 20
+  threads: 2
+train:
+  architecture: garon2018
+  width: 0.25
+  epochs: 4
+  batch_size: 64
+  max_pairs_per_epoch: 2000
+  threads: 1
+models:
+  sweep: {objects: [dragon], dt_mm: [10, 30, 50], dr_deg: [15, 25, 35]}

@@ -18,3 +18,19 @@ simulate:
   vicon_rate_hz: 100
   durations_s: {stability: 5.0, occlusion: 10.0, interaction: 20.0, objcal: 1.0, depth_target: 1.0, checkerboard: 20.0, pivot: 5.0}
   depth_target_distances_m: [0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0]
+synth:
+  pairs_per_object: 200000
+  crop_px: 150
+  sampler: paper
+  dt_mm: 30
+  dr_deg: 20
+  threads: 8
+train:
+  architecture: garon2018
+  width: 1.0
+  epochs: 25
+  batch_size: 128
+  threads: 4
+  gpus: 1
+models:
+  sweep: {objects: benchmark, dt_mm: [10, 20, 30, 40, 50], dr_deg: [15, 20, 25, 30, 35]}

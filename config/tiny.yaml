@@ -15,3 +15,15 @@ simulate:
   color_size: [640, 360]
   durations_s: {stability: 0.2, occlusion: 0.2, interaction: 0.3, objcal: 0.1, depth_target: 0.1, checkerboard: 3.0, pivot: 4.0}
   depth_target_distances_m: [0.7, 1.4]
+synth:
+  pairs_per_object: 96
+  crop_px: 32
+  chunk_pairs: 32
+  threads: 1
+train:
+  width: 0.125
+  epochs: 2
+  batch_size: 16
+  threads: 1
+models:
+  sweep: {objects: [lego], dt_mm: [10, 30], dr_deg: [15]}

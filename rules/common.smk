@@ -89,3 +89,43 @@ from sixdof.exchange import release_sequences
 
 RELEASE_SEQUENCES = (release_sequences(config["exchange"]["release_dir"], SEQUENCE_PATTERN)
                      if config["exchange"]["release_dir"] else [])
+
+
+# ------------------------------------------------------------------ training pairs and models
+from sixdof.geometry import mm_to_m
+from sixdof.training import datasets_of, model_plan, parse_dataset_name
+
+MODEL_PLAN = model_plan(config["models"], config["synth"], config["train"], BENCHMARK_OBJECTS, OTHER_OBJECTS)
+DATASETS = datasets_of(MODEL_PLAN)
+
+
+wildcard_constraints:
+    dataset=r"[a-z][a-z0-9_]{0,63}-(paper|release|uniform2017)-dt[0-9]+-dr[0-9]+",
+    model=r"[a-z][a-z0-9_]{0,127}",
+
+
+def synth_background_source(wildcards):
+    """The empty-scene recording of the capture source, or a folder of RGB-D frames."""
+    src = config["synth"]["backgrounds"]
+    return f"{RAW_DIR}/calib_background" if src == "simulated" else src
+
+
+def dataset_mesh(wildcards):
+    return OBJECTS.loc[parse_dataset_name(wildcards.dataset)["object"], "mesh_path"]
+
+
+def dataset_info(wildcards):
+    return f"results/objects/{parse_dataset_name(wildcards.dataset)['object']}/model_info.json"
+
+
+def dataset_spec(wildcards):
+    """The PairSpec fields of one dataset (its name fixes the sampler, Dt and Dr)."""
+    d, s = parse_dataset_name(wildcards.dataset), config["synth"]
+    return {"crop_px": s["crop_px"], "dt_m": mm_to_m(d["dt_mm"]), "dr_deg": float(d["dr_deg"]), "sampler": d["sampler"],
+            "margin": s["margin"], "radius_m": list(s["radius_m"]), "augment": dict(s["augment"])}
+
+
+def model_stores(wildcards):
+    if wildcards.model not in MODEL_PLAN:
+        raise ValueError(f"unknown model {wildcards.model!r}; the plan has {sorted(MODEL_PLAN)}")
+    return [f"results/synth/{d}.zarr" for d in MODEL_PLAN[wildcards.model]["datasets"]]

@@ -96,7 +96,8 @@ properties:
         default: {}
         description: >-
           Recorded durations (s). stability, occlusion, interaction: per sequence; objcal and
-          depth_target: per static placement; checkerboard and pivot: per session.
+          depth_target: per static placement; background: per viewpoint of the empty rig (8
+          viewpoints); checkerboard and pivot: per session.
         properties:
           stability: {type: number, exclusiveMinimum: 0, default: 5.0}
           occlusion: {type: number, exclusiveMinimum: 0, default: 10.0}
@@ -105,6 +106,7 @@ properties:
           depth_target: {type: number, exclusiveMinimum: 0, default: 0.3}
           checkerboard: {type: number, exclusiveMinimum: 0, default: 10.0}
           pivot: {type: number, exclusiveMinimum: 0, default: 5.0}
+          background: {type: number, exclusiveMinimum: 0, default: 0.1, description: per viewpoint of the empty rig}
       sensor:
         type: object
         default: {}
@@ -154,6 +156,11 @@ properties:
         exclusiveMinimum: 0
         default: 0.01
         description: A marker is visible when the median depth around it is within this of its depth (paper 1 cm).
+      marker_edge_px:
+        type: integer
+        minimum: 0
+        default: 2
+        description: Width of the band along the render's depth edges (silhouette) where a marker patch takes the render only if the measurement agrees with it within 2 cm, and becomes a hole otherwise (0 = trust the render everywhere, as the paper).
       frames_per_shard:
         type: integer
         minimum: 1
@@ -170,3 +177,88 @@ properties:
         description: >-
           Folder of the authors' released sequences ({object}_{sequence}/ with {i}.png, {i}d.png,
           poses.npy, camera.json); rule import_release packages each into results/imported/.
+  synth:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Synthetic training pairs (sixdof.synth, docs/training_pairs.md).
+    properties:
+      pairs_per_object: {type: integer, minimum: 1, default: 200000, description: Pairs per object and sampling setting (paper 200k).}
+      crop_px: {type: integer, minimum: 16, default: 150, description: Side of the network input crops (paper 150 px).}
+      sampler: {type: string, enum: [paper, release, uniform2017], default: paper, description: "Pose-change sampler: the paper's N(0, D) magnitudes, the release's truncated N(0, D/2), or the 2017 uniform per-axis draws."}
+      dt_mm: {type: integer, minimum: 1, default: 30, description: Translation scale Dt of the pose changes (mm).}
+      dr_deg: {type: integer, minimum: 1, default: 20, description: Rotation scale Dr of the pose changes (degrees).}
+      margin: {type: number, minimum: 0, default: 0.1, description: "Crop side = object width x (1 + margin)."}
+      radius_m: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2, default: [0.4, 1.5], description: Range of camera distances on the sphere around the object (m).}
+      chunk_pairs: {type: integer, minimum: 1, maximum: 250, default: 64, description: Pairs per zarr chunk, rendered as one tile atlas.}
+      threads: {type: integer, minimum: 1, default: 2, description: Worker processes of one synthesis job.}
+      backgrounds:
+        type: string
+        default: simulated
+        description: "'simulated': the rig's empty-scene frames (session calib_background of the capture source); else a folder of <name>.png / <name>d.png RGB-D frames."
+      augment:
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          background: {type: number, minimum: 0, maximum: 1, default: 1.0}
+          hand: {type: number, minimum: 0, maximum: 1, default: 0.75}
+          hsv: {type: number, minimum: 0, maximum: 1, default: 1.0}
+          rgb_noise: {type: number, minimum: 0, default: 2.0}
+          depth_noise_mm: {type: number, minimum: 0, default: 5.0}
+          blur: {type: number, minimum: 0, maximum: 1, default: 0.3}
+          kinect_depth: {type: number, minimum: 0, maximum: 1, default: 0.7}
+          dropout: {type: number, minimum: 0, maximum: 1, default: 0.3}
+  train:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Training of the pose-change networks (sixdof.training).
+    properties:
+      architecture: {type: string, enum: [garon2018, garon2018_release], default: garon2018}
+      width: {type: number, exclusiveMinimum: 0, default: 1.0, description: Channel width multiplier (paper 1.0).}
+      epochs: {type: integer, minimum: 1, default: 25}
+      batch_size: {type: integer, minimum: 2, default: 128}
+      lr: {type: number, exclusiveMinimum: 0, default: 0.001}
+      weight_decay: {type: number, minimum: 0, default: 1.0e-6}
+      val_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1}
+      max_pairs_per_epoch: {type: [integer, "null"], minimum: 1, default: null, description: "Cap on the pairs one epoch visits (a random subset each epoch); null = all."}
+      device: {type: string, enum: [auto, cpu, cuda], default: auto}
+      threads: {type: integer, minimum: 1, default: 2, description: CPU threads of one training job.}
+      gpus: {type: integer, minimum: 0, default: 0, description: "GPUs one training job asks the scheduler for (resources: gpu)."}
+  models:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Which models to train (sixdof.training.model_plan).
+    properties:
+      specific: {type: boolean, default: true}
+      multi: {type: boolean, default: true}
+      generic: {type: boolean, default: true}
+      loo: {type: boolean, default: true}
+      sweep:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "Table 2: Dt and Dr varied one at a time (the other at its lowest value) for these objects."
+        properties:
+          objects:
+            description: Objects of the sweep ("benchmark" for every benchmark object, or a list).
+            oneOf:
+              - {type: string, enum: [benchmark]}
+              - {type: array, items: {type: string, pattern: "^[a-z][a-z0-9_]{0,63}$"}, uniqueItems: true}
+            default: []
+          dt_mm: {type: array, items: {type: integer, minimum: 1}, minItems: 1, default: [10, 20, 30, 40, 50]}
+          dr_deg: {type: array, items: {type: integer, minimum: 1}, minItems: 1, default: [15, 20, 25, 30, 35]}
+      garon2017:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: The Garon & Lalonde 2017 baseline, one model per benchmark object.
+        properties:
+          enabled: {type: boolean, default: true}
+          sampler: {type: string, enum: [paper, release, uniform2017], default: uniform2017}
+          dt_mm: {type: integer, minimum: 1, default: 20}
+          dr_deg: {type: integer, minimum: 1, default: 10}
+          width: {type: number, exclusiveMinimum: 0, default: 1.0}
+          lr: {type: number, exclusiveMinimum: 0, default: 0.005}

@@ -35,7 +35,7 @@ def workdir(tmp_path):
     """A copy of the workflow (not its results) in a temporary folder, to run the DAG in."""
     dst = tmp_path / "wf"
     dst.mkdir()
-    for name in ("Snakefile", "rules", "workflow_scripts", "schemas", "config", "config.yaml", "envs"):
+    for name in ("Snakefile", "rules", "workflow_scripts", "schemas", "config", "config.yaml", "envs", "docs"):
         src = ROOT / name
         (shutil.copytree if src.is_dir() else shutil.copy2)(src, dst / name)
     os.symlink(ROOT / "data", dst / "data")

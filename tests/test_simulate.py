@@ -197,7 +197,9 @@ def test_only_reports_read_the_truth():
 def test_session_names():
     names = simulate.session_names(["lego"], ["stability_near_1", "interaction_hard"])
     assert names == ["calib_pivot_0", "calib_pivot_1", "calib_pivot_2", "calib_pivot_3", "calib_checkerboard",
-                     "calib_depth_target", "lego-objcal", "lego-stability_near_1", "lego-interaction_hard"]
+                     "calib_depth_target", "calib_background", "lego-objcal", "lego-stability_near_1",
+                     "lego-interaction_hard"]
+    assert simulate.parse_session("calib_background") == {"kind": "background"}
     assert simulate.parse_session("lego-occlusion_h_45")["params"]["occlusion_percent"] == 45
     with pytest.raises(ValueError):
         simulate.parse_session("lego-occlusion_h_50")

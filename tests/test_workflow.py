@@ -24,11 +24,16 @@ def test_dry_run_default_and_paper(workdir):
                                      cwd=workdir).stdout)
     assert default["prepare_object"] == 9
     assert paper["prepare_object"] == 44  # 11 benchmark + 33 other objects
-    # 4 pivot corners + checkerboard + depth target, then per object: objcal + 27 sequences
-    assert default["simulate_session"] == 6 + 3 * 28
-    assert paper["simulate_session"] == 6 + 11 * 28
+    # 4 pivot corners + checkerboard + depth target + empty rig, then per object: objcal + 27 sequences
+    assert default["simulate_session"] == 7 + 3 * 28
+    assert paper["simulate_session"] == 7 + 11 * 28
     assert default["ground_truth_sequence"] == 3 * 27 and paper["ground_truth_sequence"] == 11 * 27
     assert default["object_calibration"] == 3 and default["accuracy_report"] == 1
+    # training: 9 objects at the default setting, 5 sweep settings of dragon, 3 baseline sets;
+    # 3 specific + multi + generic + 3 leave-one-out + 5 sweep + 3 Garon & Lalonde 2017 models
+    assert default["synthesize"] == 9 + 5 + 3 and default["train_model"] == 3 + 1 + 1 + 3 + 5 + 3
+    # the paper: 44 objects, 11 x 9 sweep settings (Dt and Dr one at a time), 11 baseline sets
+    assert paper["synthesize"] == 44 + 99 + 11 and paper["train_model"] == 11 + 1 + 1 + 11 + 99 + 11
 
 
 @pytest.mark.workflow
@@ -65,7 +70,7 @@ def test_tiny_capture_chain(workdir):
     run_snakemake(["accuracy", "package", "markers", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
     raw = workdir / "resources/raw"
     sessions = sorted(p.name for p in raw.iterdir())
-    assert len(sessions) == 6 + 28 and "lego-interaction_hard" in sessions
+    assert len(sessions) == 7 + 28 and "lego-interaction_hard" in sessions
     assert (raw / "lego-occlusion_h_75/kinect/depth/000000.png").is_file()
     assert (workdir / "resources/truth/lego-occlusion_h_75/truth.json").is_file()
     assert (workdir / "results/simulate/contact_sheets/calib_checkerboard.png").is_file()
@@ -91,9 +96,10 @@ def test_tiny_capture_chain(workdir):
     assert seq.attrs["params"]["occlusion_percent"] == 45 and len(seq) == index.frames.iloc[13]
     assert seq.depth_mm(0).shape == seq.rgb(0).shape[:2] and seq.extra("depth_corrected_mask", 0).dtype == bool
     markers = pd.read_csv(workdir / "results/reports/markers.csv").iloc[:-1]
-    static = markers[markers.sequence.str.contains("stability")]
-    # static scenes: the patches are restored (moving ones are not yet; see the issue notes)
-    assert static.ours_object_rmse_mm.median() < 0.25 * static.before_object_rmse_mm.median()
+    # the marker patches are restored, on static and moving scenes alike
+    for scenario in ("stability", "occlusion", "interaction"):
+        rows = markers[markers.sequence.str.contains(scenario)]
+        assert rows.ours_object_rmse_mm.median() < 0.25 * rows.before_object_rmse_mm.median()
     # export to the release layout and BOP, then import the release back
     run_snakemake(["export", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
     assert (workdir / "results/export/bop/000001/scene_gt.json").is_file()
@@ -102,6 +108,31 @@ def test_tiny_capture_chain(workdir):
     run_snakemake(["import_release", "--cores", "2", "--configfile", "config/tiny.yaml", "imp.yaml"], cwd=workdir)
     back = open_sequence(workdir / "results/imported/lego/occlusion_h_45.zarr")
     assert np.array_equal(back.depth_mm(1), seq.depth_mm(1)) and np.allclose(back.poses[seq.valid], seq.poses[seq.valid])
+
+
+@pytest.mark.workflow
+def test_tiny_training_jobs(workdir):
+    """synth -> train on the tiny config; then a new object reruns only what depends on it."""
+    run_snakemake(["train", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
+    from sixdof.synth import open_pairs
+    from sixdof.training import load_model
+
+    models = sorted(p.name for p in (workdir / "results/models").iterdir())
+    assert models == ["garon2017_lego", "generic", "loo_lego", "multi", "specific_lego", "sweep_dt10_dr15_lego",
+                      "sweep_dt30_dr15_lego"]
+    net, meta = load_model(workdir / "results/models/multi")
+    assert meta["objects"] == ["lego", "lmo_ape"] and meta["network"]["architecture"] == "garon2018"
+    assert load_model(workdir / "results/models/garon2017_lego")[1]["sampler"] == "uniform2017"
+    assert (workdir / "results/training/multi.png").stat().st_size > 1000
+    assert open_pairs(workdir / "results/synth/lego-paper-dt30-dr20.zarr").attrs["n_pairs"] == 96
+    assert not (workdir / "resources/checkpoints/multi").exists()    # removed once the model is saved
+    assert (workdir / "benchmarks/train/multi.tsv").is_file() and (workdir / "benchmarks/synth/lego-paper-dt30-dr20.tsv").is_file()
+    # one more object for generic training: its pairs, and only the models that see it
+    (workdir / "more.yaml").write_text("objects:\n  other: [lmo_ape, ycb_025_mug]\n")
+    proc = run_snakemake(["train", "-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "more.yaml"], cwd=workdir)
+    jobs = job_counts(proc.stdout)
+    assert jobs["synthesize"] == 1 and jobs["train_model"] == 3     # multi, generic, loo_lego
+    assert jobs.get("prepare_object") == 1 and "simulate_session" not in jobs
 
 
 def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):

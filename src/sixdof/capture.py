@@ -50,7 +50,8 @@ def ingest_session(session_dir, out_json) -> dict:
     """Parse and validate every raw file of a session; write a summary (frames, gaps, rates)."""
     session_dir = Path(session_dir)
     info = _session_info(session_dir)
-    subjects = {"pivot": ["Board", "Probe"], "checkerboard": ["Kinect", "Board"], "depth_target": ["Kinect", "Target"]}
+    subjects = {"pivot": ["Board", "Probe"], "checkerboard": ["Kinect", "Board"], "depth_target": ["Kinect", "Target"],
+                "background": ["Kinect"]}
     need = subjects.get(info["kind"], ["Kinect", info.get("object", "")])
     vl = vicon.read_vicon_csv(session_dir / "vicon.csv", require_subjects=need)
     summary = {"session": info["session"], "kind": info["kind"], "vicon_rate_hz": vl.rate_hz,

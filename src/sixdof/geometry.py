@@ -236,3 +236,26 @@ def look_at(eye_m, target_m, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     x /= np.linalg.norm(x)
     y = np.cross(z, x)
     return make_pose(np.stack([x, y, z], axis=1), eye)
+
+
+# ------------------------------------------------------------------- tracker pose changes
+def apply_pose_change(T_obj_to_cam, dt_m, rotvec_rad) -> np.ndarray:
+    """The pose change a tracker predicts, applied as the paper's release does: a camera-frame
+    translation and a rotation about the object's origin,
+    :math:`R' = \\Delta R \\, R`, :math:`t' = t + \\Delta t` with
+    :math:`\\Delta R = \\exp([r]_\\times)`. Broadcasts over leading axes."""
+    T = np.array(T_obj_to_cam, dtype=np.float64, copy=True)
+    dR = Rotation.from_rotvec(np.asarray(rotvec_rad, dtype=np.float64).reshape(-1, 3)).as_matrix()
+    dR = dR.reshape(T.shape[:-2] + (3, 3))
+    T[..., :3, :3] = dR @ T[..., :3, :3]
+    T[..., :3, 3] = T[..., :3, 3] + np.asarray(dt_m, dtype=np.float64)
+    return T
+
+
+def pose_change_between(T_from, T_to):
+    """The inverse of :func:`apply_pose_change`: ``(dt_m, rotvec_rad)`` with
+    :math:`\\Delta t = t_{to} - t_{from}` and :math:`\\Delta R = R_{to} R_{from}^T`."""
+    T_from, T_to = np.asarray(T_from, dtype=np.float64), np.asarray(T_to, dtype=np.float64)
+    dR = T_to[..., :3, :3] @ np.swapaxes(T_from[..., :3, :3], -1, -2)
+    rv = Rotation.from_matrix(dR.reshape(-1, 3, 3)).as_rotvec().reshape(dR.shape[:-2] + (3,))
+    return T_to[..., :3, 3] - T_from[..., :3, 3], rv

@@ -25,6 +25,9 @@ from .geometry import is_pose
 from .images import write_png
 
 TICK_S = 0.000125  # Kinect V2 timestamps count 0.125 ms ticks
+# Kinect V2 values used by the authors (REFERENCE.md): colour at 1920x1080, depth (libfreenect2).
+COLOR_FULL = Intrinsics(1081.37, 1081.37, 959.5, 539.5, 1920, 1080)
+DEPTH = Intrinsics(365.456, 365.456, 254.878, 205.395, 512, 424, (0.0905, -0.2682, 0.0, 0.0, 0.0951))
 STREAMS = ("color", "depth")
 
 

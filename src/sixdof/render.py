@@ -96,9 +96,14 @@ def _look_along(direction_cv) -> np.ndarray:
 class Renderer:
     """Offscreen renderer holding uploaded meshes by key. Use :func:`get_renderer`."""
 
-    def __init__(self, width: int = 640, height: int = 480, znear_m: float = 0.01, zfar_m: float = 20.0):
+    def __init__(self, width: int = 640, height: int = 480, znear_m: float = 0.01, zfar_m: float = 20.0,
+                 msaa: bool = True):
         self.platform = select_platform()
         import pyrender  # after the platform is fixed
+
+        if not msaa:
+            _disable_msaa()
+        self.msaa = msaa
 
         self._pr = pyrender
         self.znear_m, self.zfar_m = znear_m, zfar_m
@@ -106,6 +111,11 @@ class Renderer:
         self._cam_node = None
         self._light_node = self.scene.add(pyrender.DirectionalLight(intensity=3.0))
         self._nodes: dict[str, object] = {}
+        self._sources: dict[str, tuple] = {}    # key -> (trimesh, smooth), for the instanced copy
+        self._hulls: dict[str, np.ndarray] = {}  # key -> convex-hull vertices, object frame (m)
+        self._instanced: dict[str, dict] = {}   # key -> instanced copy of the mesh (render_tiles)
+        self._park = np.eye(4)
+        self._park[2, 3] = 1e3                  # a pose behind the OpenGL camera: culled
         self._renderer = pyrender.OffscreenRenderer(int(width), int(height))
 
     # ---------------------------------------------------------------------------- meshes
@@ -113,10 +123,16 @@ class Renderer:
         """Upload a trimesh mesh once under ``key`` (re-adding a key replaces it)."""
         if key in self._nodes:
             self.scene.remove_node(self._nodes.pop(key))
+            inst = self._instanced.pop(key, None)
+            if inst is not None:
+                self.scene.remove_node(inst["node"])
         pm = self._pr.Mesh.from_trimesh(mesh, smooth=smooth)
         node = self.scene.add(pm, name=key)
         pm.is_visible = False
         self._nodes[key] = node
+        self._sources[key] = (mesh, smooth)
+        v = np.asarray(mesh.vertices)
+        self._hulls[key] = np.asarray(mesh.convex_hull.vertices) if len(v) > 3 else v
 
     def has_mesh(self, key: str) -> bool:
         return key in self._nodes
@@ -141,24 +157,14 @@ class Renderer:
             node = self._nodes[k]
             node.mesh.is_visible = True
             self.scene.set_pose(node, opencv_to_opengl(T))
-        if self._cam_node is None:
-            cam = pr.IntrinsicsCamera(1.0, 1.0, 0.0, 0.0, znear=self.znear_m, zfar=self.zfar_m)
-            self._cam_node = self.scene.add(cam, pose=np.eye(4))
-        cam = self._cam_node.camera
-        cam.fx, cam.fy, cam.cx, cam.cy = intr.fx, intr.fy, intr.cx + 0.5, intr.cy + 0.5
+        self._set_camera(intr)
         light = light or Light()
         self._light_node.light.intensity = light.intensity
         self._light_node.light.color = np.asarray(light.color, dtype=np.float64)
         self.scene.set_pose(self._light_node, _look_along(light.direction_cam))
         self.scene.ambient_light = np.full(3, light.ambient)
 
-        r = self._renderer
-        # Resizing reallocates the (multisampled) framebuffer, which costs more than drawing a
-        # few extra pixels: an image that fits the current viewport and covers at least a quarter
-        # of it is drawn into the top-left corner and cropped (pixel coordinates are unchanged).
-        W, H = r.viewport_width, r.viewport_height
-        if not (intr.width <= W and intr.height <= H and 4 * intr.width * intr.height >= W * H):
-            r.viewport_width, r.viewport_height = W, H = intr.width, intr.height
+        r = self._fit_viewport(intr)
         # Depth and mask come from pyrender's segmentation pass, which rasterises without
         # multisampling: the resolve of a 4x MSAA depth buffer returns one sub-pixel sample and
         # would put the depth up to half a pixel off. Colour keeps the anti-aliased pass.
@@ -181,17 +187,184 @@ class Renderer:
         u0, v0, side = window
         return self.render(objects, intr.cropped(u0, v0, side, out_size), light=light, rgb=rgb, depth=depth)
 
+    def _set_camera(self, intr: Intrinsics) -> None:
+        if self._cam_node is None:
+            cam = self._pr.IntrinsicsCamera(1.0, 1.0, 0.0, 0.0, znear=self.znear_m, zfar=self.zfar_m)
+            self._cam_node = self.scene.add(cam, pose=np.eye(4))
+        cam = self._cam_node.camera
+        cam.fx, cam.fy, cam.cx, cam.cy = intr.fx, intr.fy, intr.cx + 0.5, intr.cy + 0.5
+
+    def _fit_viewport(self, intr: Intrinsics):
+        """The offscreen renderer, its viewport large enough for ``intr``. Resizing reallocates
+        the (multisampled) framebuffer, which costs more than drawing a few extra pixels: an image
+        that fits the current viewport and covers at least a quarter of it is drawn into the
+        top-left corner and cropped (pixel coordinates are unchanged)."""
+        r = self._renderer
+        W, H = r.viewport_width, r.viewport_height
+        if not (intr.width <= W and intr.height <= H and 4 * intr.width * intr.height >= W * H):
+            r.viewport_width, r.viewport_height = intr.width, intr.height
+        return r
+
+    def render_tiles(self, key: str, poses, crops, guard_px: int | None = None, rgb: bool = True):
+        """Many small crops of one mesh in a single pass (a tile atlas), for training pairs and
+        render-and-compare trackers, where the cost of a render call dwarfs its few pixels.
+
+        ``poses`` (N, 4, 4) object-to-camera (OpenCV, metres); ``crops`` N pinhole
+        :class:`Intrinsics` of one common size S x S (e.g. from :meth:`Intrinsics.cropped`).
+        Tile i sits at pixel offset :math:`(o_x, o_y)` of an atlas camera of focal :math:`f_a`
+        and principal point 0; its points are moved in camera space by the linear map
+        :math:`A_i = [[s_x, 0, a], [0, s_y, b], [0, 0, 1]]` with :math:`s_x = f_{x,i} / f_a`,
+        :math:`a = (c_{x,i} + o_x) / f_a` (likewise for y), so that the atlas projection
+        :math:`f_a (s_x X + a Z) / Z = f_{x,i} X / Z + c_{x,i} + o_x` is exactly tile i's crop
+        projection, shifted, while the z-depth is unchanged. All tiles are one instanced draw.
+        Tiles are ``2 guard_px`` apart; by default the guard is the largest distance by which an
+        object projects beyond its crop (from its convex hull, capped at S), so that no tile can
+        spill onto a neighbour; a tile beyond the cap is drawn alone.
+
+        Returns ``(albedo (N, S, S, 3) uint8 or None, depth (N, S, S) float32 m, mask (N, S, S)
+        bool)``. The colour is the unlit base colour (texture or vertex colours), for shading
+        with per-tile lights (:func:`sixdof.synth.shade`)."""
+        poses = np.asarray(poses, dtype=np.float64).reshape(-1, 4, 4)
+        n = len(poses)
+        if len(crops) != n or n == 0:
+            raise ValueError(f"render_tiles needs one crop per pose, got {len(crops)} crops for {n} poses")
+        S = crops[0].width
+        if any(c.width != S or c.height != S for c in crops):
+            raise ValueError("render_tiles needs square crops of one common size")
+        if key not in self._nodes:
+            raise KeyError(f"mesh {key!r} was not added to the renderer")
+        albedo = np.zeros((n, S, S, 3), np.uint8) if rgb else None
+        depth = np.zeros((n, S, S), np.float32)
+        mask = np.zeros((n, S, S), bool)
+        hull = self._hulls[key]
+        over = np.array([self._overshoot_px(poses[i], hull, crops[i]) for i in range(n)])
+        if guard_px is None:  # wide enough for every tile that spills less than a tile side
+            fits = over <= S - 1
+            guard = int(np.ceil(over[fits].max()) + 1) if fits.any() else 1
+        else:
+            guard = int(guard_px)
+        alone = over > guard - 1
+        self.tile_stats = {"tiles": n, "alone": int(alone.sum()), "guard_px": guard}
+        groups = [np.nonzero(~alone)[0]] + [np.array([i]) for i in np.nonzero(alone)[0]]
+        for idx in groups:
+            if len(idx) == 0:
+                continue
+            cols = int(np.ceil(np.sqrt(len(idx))))
+            rows = int(np.ceil(len(idx) / cols))
+            G = S + 2 * guard
+            fa = float(np.median([crops[i].fx for i in idx]))
+            atlas = Intrinsics(fa, fa, -0.5, -0.5, cols * G, rows * G)  # _set_camera adds the half pixel
+            mats, offs = [], []
+            for j, i in enumerate(idx):
+                c = crops[i]
+                ox, oy = (j % cols) * G + guard, (j // cols) * G + guard
+                A = np.eye(4)
+                A[0, 0], A[1, 1] = c.fx / fa, c.fy / fa
+                A[0, 2], A[1, 2] = (c.cx + ox + 0.5) / fa, (c.cy + oy + 0.5) / fa
+                mats.append(opencv_to_opengl(A @ poses[i]))
+                offs.append((ox, oy))
+            z, seg, color = self._draw_instanced(key, np.stack(mats), atlas, rgb)
+            for j, i in enumerate(idx):
+                ox, oy = offs[j]
+                sl = (slice(oy, oy + S), slice(ox, ox + S))
+                depth[i], mask[i] = z[sl], seg[sl] > 0
+                if rgb:
+                    albedo[i] = color[sl]
+        return albedo, depth, mask
+
+    @staticmethod
+    def _overshoot_px(T, hull, crop: Intrinsics) -> float:
+        """How far (pixels) the object, given by its convex-hull vertices ``hull``, projects beyond
+        the crop; u = x / z is linear-fractional, so its extremes over the object lie on the hull.
+        Infinite when part of the object is behind the camera."""
+        p = hull @ T[:3, :3].T + T[:3, 3]
+        if np.any(p[:, 2] <= 1e-3):
+            return float("inf")
+        u = crop.fx * p[:, 0] / p[:, 2] + crop.cx
+        v = crop.fy * p[:, 1] / p[:, 2] + crop.cy
+        top = crop.width - 0.5
+        return float(max(-0.5 - u.min(), -0.5 - v.min(), u.max() - top, v.max() - top, 0.0))
+
+    def _draw_instanced(self, key: str, mats_gl, intr: Intrinsics, rgb: bool):
+        """Depth, mask and unlit colour of ``key`` drawn once per 4x4 (OpenGL) matrix of ``mats_gl``
+        (instanced rendering: one draw call, instance matrices streamed into the mesh's buffer)."""
+        from OpenGL.GL import GL_ARRAY_BUFFER, glBindBuffer, glBufferSubData
+
+        pr = self._pr
+        n = len(mats_gl)
+        inst = self._instanced.get(key)
+        if inst is None or inst["capacity"] < n:
+            if inst is not None:
+                self.scene.remove_node(inst["node"])
+            cap = max(64, 1 << int(np.ceil(np.log2(n))))
+            mesh, smooth = self._sources[key]
+            pm = pr.Mesh.from_trimesh(mesh, smooth=smooth, poses=np.repeat(self._park[None], cap, 0))
+            inst = {"node": self.scene.add(pm, name=f"{key}__instanced"), "mesh": pm, "capacity": cap}
+            self._instanced[key] = inst
+        data = np.repeat(self._park[None], inst["capacity"], 0)
+        data[:n] = mats_gl
+        for k, node in self._nodes.items():
+            node.mesh.is_visible = False
+        inst["mesh"].is_visible = True
+        self._set_camera(intr)
+        r = self._fit_viewport(intr)
+        r._platform.make_current()
+        flat = np.ascontiguousarray(np.transpose(data, (0, 2, 1)).reshape(-1).astype(np.float32))
+        for prim in inst["mesh"].primitives:
+            # pyrender uploads the instance matrices into the primitive's second buffer and draws
+            # len(poses) instances: the first upload allocates the whole capacity (parked poses
+            # are culled); later calls overwrite the matrices and draw only n instances
+            if prim._in_context():
+                glBindBuffer(GL_ARRAY_BUFFER, prim._buffers[1])
+                glBufferSubData(GL_ARRAY_BUFFER, 0, flat.nbytes, flat)
+                prim._poses = data[:n]
+            else:
+                prim._poses = data
+        try:
+            seg, z = r.render(self.scene, flags=pr.RenderFlags.SEG, seg_node_map={inst["node"]: (1, 1, 1)})
+            z = np.ascontiguousarray(z[:intr.height, :intr.width], dtype=np.float32)
+            seg = np.ascontiguousarray(seg[:intr.height, :intr.width, 0])
+            seg[z <= 0] = 0
+            color = None
+            if rgb:
+                color, _ = r.render(self.scene, flags=pr.RenderFlags.FLAT)
+                color = np.ascontiguousarray(color[:intr.height, :intr.width, :3])
+        finally:
+            inst["mesh"].is_visible = False
+        return z, seg, color
+
     def close(self) -> None:
         self._renderer.delete()
 
 
-def get_renderer() -> Renderer:
-    """The process's renderer (created on first use)."""
+def get_renderer(msaa: bool = True) -> Renderer:
+    """The process's renderer (created on first use). ``msaa=False`` (training pairs, trackers:
+    small crops where the 4x multisampled colour pass costs more than the draw) holds for the
+    whole process; asking for the other setting later is an error."""
     global _RENDERER
     if _RENDERER is None:
-        _RENDERER = Renderer()
+        _RENDERER = Renderer(msaa=msaa)
         atexit.register(_close_renderer)
+    elif _RENDERER.msaa != msaa:
+        raise RuntimeError(f"this process's renderer was created with msaa={_RENDERER.msaa}")
     return _RENDERER
+
+
+def _disable_msaa() -> None:
+    """Make pyrender allocate its 'multisampled' colour and depth buffers with one sample: its
+    colour pass then costs half as much on a CPU rasteriser (no resolve of 4 samples). pyrender has
+    no option for it, so its module's binding of the allocation call is wrapped."""
+    import pyrender.renderer as prr
+
+    alloc = prr.glRenderbufferStorageMultisample
+    if getattr(alloc, "_sixdof_single_sample", False):
+        return
+
+    def single_sample(target, samples, fmt, width, height):
+        return alloc(target, 0, fmt, width, height)
+
+    single_sample._sixdof_single_sample = True
+    prr.glRenderbufferStorageMultisample = single_sample
 
 
 def _close_renderer() -> None:

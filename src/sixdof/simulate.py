@@ -14,6 +14,7 @@ Sessions (names are the folder names):
 - ``calib_pivot_<k>``: the probe's tip held on checkerboard corner k and pivoted (Vicon only);
 - ``calib_checkerboard``: the board moved at varying speed in front of the Kinect;
 - ``calib_depth_target``: a planar target held at several distances;
+- ``calib_background``: the empty rig from several viewpoints (backgrounds for training pairs);
 - ``<object>-objcal``: the object static on the table in three placements;
 - ``<object>-<sequence>``: the paper's 27 sequences (:mod:`sixdof.scenarios`).
 """
@@ -35,9 +36,7 @@ from .geometry import (compose, fit_rigid, inverse, look_at, m_to_mm, make_pose,
 from .images import colourise_depth, write_png
 from .scenarios import parse_sequence
 
-# Kinect V2 values used by the authors (REFERENCE.md): colour at 1920x1080, depth (libfreenect2).
-COLOR_FULL = Intrinsics(1081.37, 1081.37, 959.5, 539.5, 1920, 1080)
-DEPTH = Intrinsics(365.456, 365.456, 254.878, 205.395, 512, 424, (0.0905, -0.2682, 0.0, 0.0, 0.0951))
+from .kinect import COLOR_FULL, DEPTH  # the Kinect V2's nominal intrinsics
 
 SENSOR_DEFAULTS = {
     "vicon_noise_static_mm": 0.15,      # marker noise of a static body
@@ -70,7 +69,8 @@ def _seed(*parts) -> int:
 
 
 def session_names(objects, sequences, n_pivot: int = 4) -> list[str]:
-    names = [f"calib_pivot_{k}" for k in range(n_pivot)] + ["calib_checkerboard", "calib_depth_target"]
+    names = [f"calib_pivot_{k}" for k in range(n_pivot)] + ["calib_checkerboard", "calib_depth_target",
+                                                             "calib_background"]
     for o in objects:
         names += [f"{o}-objcal"] + [f"{o}-{s}" for s in sequences]
     return names
@@ -79,7 +79,7 @@ def session_names(objects, sequences, n_pivot: int = 4) -> list[str]:
 def parse_session(name: str) -> dict:
     if name.startswith("calib_pivot_"):
         return {"kind": "pivot", "corner": int(name.rsplit("_", 1)[1])}
-    if name in ("calib_checkerboard", "calib_depth_target"):
+    if name in ("calib_checkerboard", "calib_depth_target", "calib_background"):
         return {"kind": name[len("calib_"):]}
     obj, _, seq = name.partition("-")
     if not obj or not seq:
@@ -234,6 +234,22 @@ class SessionMotion:
             tilt = Rotation.from_euler("xy", self.rng.uniform(-15, 15, 2), degrees=True).as_matrix()
             self.targets.append(make_pose(K[:3, :3] @ tilt, centre))  # face (-z) towards the camera
 
+    def _setup_background(self, d):
+        """The empty rig (no tracked object) seen from several viewpoints, the Kinect moved by
+        hand between short static holds: backgrounds for the synthetic training pairs."""
+        rng, hold = self.rng, d.get("background", 0.1)
+        n_views = int(d.get("background_views", 8))
+        self.windows = [(k * (hold + 0.5), k * (hold + 0.5) + hold) for k in range(n_views)]
+        self.views = []
+        for _ in range(n_views):
+            az, el, dist = rng.uniform(-np.pi / 2, np.pi / 2), np.deg2rad(rng.uniform(5, 35)), rng.uniform(0.6, 1.8)
+            target = np.array([rng.uniform(-0.4, 0.4), rng.uniform(0.0, 0.8), scene.TABLE_TOP_Z_M + rng.uniform(0.0, 0.4)])
+            eye = target + dist * np.array([np.sin(az) * np.cos(el), -np.cos(az) * np.cos(el), np.sin(el)])
+            self.views.append(look_at(eye, target))
+        for k in range(2):
+            self.static[f"distractor_{k}"] = make_pose(t_m=[rng.uniform(-0.4, 0.4), rng.uniform(0.0, 0.6), scene.TABLE_TOP_Z_M])
+        self.static["turntable"] = make_pose(t_m=[rng.uniform(-0.3, 0.3), rng.uniform(0.2, 0.6), scene.TABLE_TOP_Z_M + 0.03])
+
     def _setup_objcal(self, d):
         hold = d.get("objcal", 0.5)
         self.windows = [(k * (hold + 1.0), k * (hold + 1.0) + hold) for k in range(3)]
@@ -330,6 +346,8 @@ class SessionMotion:
             out["pattern"] = make_pose(R, centre + R @ off)
         elif kind == "depth_target":
             out["target"] = self._piecewise(t, self.targets)
+        elif kind == "background":
+            out["knt"] = self._piecewise(t, self.views)
         elif kind == "objcal":
             out["obj"] = self._piecewise(t, self.placements)
         elif self.spec["scenario"] == "occlusion":

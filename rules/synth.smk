@@ -1,0 +1,51 @@
+# Stage "synth": synthetic training pairs, one zarr store per object and sampling setting.
+
+
+rule synth_backgrounds:
+    input:
+        synth_background_source,
+    output:
+        "results/synth/backgrounds.npz",
+    params:
+        simulated=config["synth"]["backgrounds"] == "simulated",
+    log:
+        "logs/synth/backgrounds.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    conda:
+        "../envs/sixdof.yaml"
+    script:
+        "../workflow_scripts/synth_backgrounds.py"
+
+
+rule synthesize:
+    input:
+        mesh=dataset_mesh,
+        info=dataset_info,
+        backgrounds="results/synth/backgrounds.npz",
+    output:
+        directory("results/synth/{dataset}.zarr"),
+    params:
+        spec=dataset_spec,
+        n_pairs=config["synth"]["pairs_per_object"],
+        chunk_pairs=config["synth"]["chunk_pairs"],
+        seed=lambda wc: object_seed(f"synth:{wc.dataset}"),
+    log:
+        "logs/synth/{dataset}.log",
+    benchmark:
+        "benchmarks/synth/{dataset}.tsv"
+    threads: config["synth"]["threads"]
+    resources:
+        mem_mb=lambda wc, threads: 1500 * threads,
+        runtime=lambda wc: max(10, config["synth"]["pairs_per_object"] // 2000),
+    conda:
+        "../envs/sixdof.yaml"
+    script:
+        "../workflow_scripts/synthesize.py"
+
+
+rule synth:
+    input:
+        expand("results/synth/{dataset}.zarr", dataset=DATASETS),

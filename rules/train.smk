@@ -1,0 +1,32 @@
+# Stage "train": one job per model of the plan (sixdof.training.model_plan).
+
+
+rule train_model:
+    input:
+        model_stores,
+    output:
+        model=directory("results/models/{model}"),
+        curve=report("results/training/{model}.png", category="Training", caption="../docs/report/training_curve.rst"),
+    params:
+        plan=lambda wc: MODEL_PLAN[wc.model],
+        train=config["train"],
+        seed=lambda wc: object_seed(f"train:{wc.model}"),
+        checkpoint_dir="resources/checkpoints/{model}",
+    log:
+        "logs/train/{model}.log",
+    benchmark:
+        "benchmarks/train/{model}.tsv"
+    threads: config["train"]["threads"]
+    resources:
+        mem_mb=lambda wc, threads: 2000 + 1000 * threads,
+        runtime=lambda wc: 30 + 2 * config["train"]["epochs"] * max(1, config["synth"]["pairs_per_object"] // 10000),
+        gpu=config["train"]["gpus"],
+    conda:
+        "../envs/sixdof.yaml"
+    script:
+        "../workflow_scripts/train_model.py"
+
+
+rule train:
+    input:
+        expand("results/models/{model}", model=MODEL_PLAN),

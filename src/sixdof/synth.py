@@ -1,0 +1,620 @@
+"""Synthetic training pairs for render-and-compare trackers (Garon & Lalonde 2017; Garon et al. 2018).
+
+A pair is two RGB-D crops of one object and the pose change between them:
+
+- pose A: a camera on a sphere around the object (radius ``radius_m``), looking at its origin,
+  with a random roll;
+- pose B = :func:`sixdof.geometry.apply_pose_change` (A, dt, r) with (dt, r) from a sampler
+  (:func:`sample_pose_changes`);
+- image A (``x_pred``): the render at A, lit by the default light;
+- image B (``x_obs``): the render at B with a random light, then augmented as an observation
+  (background, hand-shaped occluder, colour jitter, noise, blur, Kinect depth resolution);
+- both crops use the window of pose A (:func:`sixdof.camera.object_crop_window`): a square of
+  side ``width x (1 + margin)`` at the depth of A's origin, which is all a tracker knows;
+- depth channels are made relative to A's origin depth (:func:`relative_depth`);
+- label: ``(dt / Dt, r / Dr)``, dt in metres (camera frame), r the axis-angle in radians.
+
+Crops are rendered many at a time (:meth:`sixdof.render.Renderer.render_tiles`) and shaded per
+tile (:func:`shade`); several processes share a dataset, each writing whole chunks of a zarr store
+(layout in docs/training_pairs.md). Channel statistics are exact sums over every pixel.
+"""
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from . import atomic
+from .camera import Intrinsics, object_crop_window
+from .geometry import apply_pose_change, inverse, look_at, make_pose
+
+FORMAT = "sixdof-pairs"
+FORMAT_VERSION = 1
+FAR_M = 0.5             # relative depth of missing pixels, and the clip range of relative depth
+CHANNELS = ("a_r", "a_g", "a_b", "a_depth", "b_r", "b_g", "b_b", "b_depth")
+SAMPLERS = ("paper", "release", "uniform2017")
+# the synthetic camera of the release (REFERENCE.md): 640 x 480, f = 525
+SYNTH_CAMERA = Intrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+DEFAULT_LIGHT = {"direction_cam": (0.0, 0.3, 1.0), "intensity": 3.0, "ambient": 0.35}
+
+
+@dataclass
+class PairSpec:
+    """Everything that defines a pair dataset (stored with it and with the models trained on it)."""
+
+    crop_px: int = 64
+    dt_m: float = 0.03
+    dr_deg: float = 20.0
+    sampler: str = "paper"
+    margin: float = 0.1
+    radius_m: tuple = (0.4, 1.5)
+    augment: dict = field(default_factory=lambda: {
+        "background": 1.0,       # probability of compositing a background crop
+        "hand": 0.75,            # probability of a hand-shaped occluder 0-500 mm in front
+        "hsv": 1.0,              # hue +-3 (OpenCV units), saturation and value x [0.8, 1.2]
+        "rgb_noise": 2.0,        # sigma up to, 8-bit levels
+        "depth_noise_mm": 5.0,   # sigma up to
+        "blur": 0.3,             # probability of a Gaussian blur (sigma up to 1 px)
+        "kinect_depth": 0.7,     # probability of resampling depth to the Kinect V2's resolution
+        "dropout": 0.3,          # probability of dropping one modality (RGB or depth) of B
+    })
+
+    def __post_init__(self):
+        if self.sampler not in SAMPLERS:
+            raise ValueError(f"unknown pose-change sampler {self.sampler!r}; choose one of {SAMPLERS}")
+        if self.crop_px < 8 or self.dt_m <= 0 or self.dr_deg <= 0:
+            raise ValueError(f"invalid pair spec: crop {self.crop_px} px, Dt {self.dt_m} m, Dr {self.dr_deg} deg")
+        self.radius_m = tuple(float(r) for r in self.radius_m)
+
+    @property
+    def dr_rad(self) -> float:
+        return float(np.deg2rad(self.dr_deg))
+
+    def to_dict(self) -> dict:
+        return asdict(self) | {"radius_m": list(self.radius_m)}
+
+
+# ------------------------------------------------------------------------------ sampling
+def sample_directions(rng: np.random.Generator, n: int) -> np.ndarray:
+    """Unit vectors uniform on the sphere, as the paper samples them: azimuth
+    :math:`\\theta \\sim U(-\\pi, \\pi)`, polar angle :math:`\\phi = \\arccos(x)`, :math:`x \\sim U(-1, 1)`."""
+    theta = rng.uniform(-np.pi, np.pi, n)
+    phi = np.arccos(rng.uniform(-1.0, 1.0, n))
+    return np.column_stack([np.sin(phi) * np.cos(theta), np.sin(phi) * np.sin(theta), np.cos(phi)])
+
+
+def _truncated_normal(rng, n, sigma, bound):
+    out = rng.normal(0.0, sigma, n)
+    bad = np.abs(out) > bound
+    while bad.any():
+        out[bad] = rng.normal(0.0, sigma, int(bad.sum()))
+        bad = np.abs(out) > bound
+    return out
+
+
+def sample_pose_changes(rng: np.random.Generator, n: int, dt_m: float, dr_rad: float, sampler: str = "paper"):
+    """``(dt (n, 3) m, rotvec (n, 3) rad)`` of ``n`` random pose changes.
+
+    - ``paper`` (Garon et al. 2018): a direction uniform on the sphere times a magnitude
+      :math:`m_t \\sim N(0, \\Delta t)`; a rotation axis uniform on the sphere and an angle
+      :math:`m_r \\sim N(0, \\Delta r)`;
+    - ``release``: the same with magnitudes :math:`N(0, D / 2)` truncated at :math:`|m| \\le D`,
+      as the authors' released code does;
+    - ``uniform2017`` (Garon & Lalonde 2017): each translation component :math:`U(-\\Delta t, \\Delta t)`
+      and each Euler angle (xyz) :math:`U(-\\Delta r, \\Delta r)`.
+    """
+    if sampler == "paper":
+        mt, mr = rng.normal(0.0, dt_m, n), rng.normal(0.0, dr_rad, n)
+    elif sampler == "release":
+        mt, mr = _truncated_normal(rng, n, dt_m / 2, dt_m), _truncated_normal(rng, n, dr_rad / 2, dr_rad)
+    elif sampler == "uniform2017":
+        dt = rng.uniform(-dt_m, dt_m, (n, 3))
+        rv = Rotation.from_euler("xyz", rng.uniform(-dr_rad, dr_rad, (n, 3))).as_rotvec()
+        return dt, rv
+    else:
+        raise ValueError(f"unknown pose-change sampler {sampler!r}; choose one of {SAMPLERS}")
+    return sample_directions(rng, n) * mt[:, None], sample_directions(rng, n) * mr[:, None]
+
+
+def sphere_poses(rng: np.random.Generator, n: int, radius_m=(0.4, 1.5)) -> np.ndarray:
+    """``(n, 4, 4)`` object-to-camera poses: the camera at a uniform direction and a radius
+    :math:`U(r_0, r_1)` around the object's origin, looking at it, rolled by :math:`U(-\\pi, \\pi)`."""
+    dirs = sample_directions(rng, n)
+    radii = rng.uniform(radius_m[0], radius_m[1], n)
+    roll = rng.uniform(-np.pi, np.pi, n)
+    out = np.empty((n, 4, 4))
+    for i in range(n):
+        up = (0.0, 0.0, 1.0) if abs(dirs[i, 2]) < 0.95 else (1.0, 0.0, 0.0)
+        T_cam_to_obj = look_at(dirs[i] * radii[i], np.zeros(3), up)
+        R_roll = make_pose(Rotation.from_rotvec([0.0, 0.0, roll[i]]).as_matrix())
+        out[i] = R_roll @ inverse(T_cam_to_obj)
+    return out
+
+
+def encode_labels(dt_m, rotvec_rad, spec_dt_m: float, spec_dr_rad: float) -> np.ndarray:
+    """Network targets ``(n, 6) float32``: translation / Dt and axis-angle / Dr."""
+    return np.concatenate([np.asarray(dt_m) / spec_dt_m, np.asarray(rotvec_rad) / spec_dr_rad], axis=-1).astype(np.float32)
+
+
+def decode_labels(y, spec_dt_m: float, spec_dr_rad: float):
+    """The inverse of :func:`encode_labels`: ``(dt_m, rotvec_rad)``."""
+    y = np.asarray(y, dtype=np.float64)
+    return y[..., :3] * spec_dt_m, y[..., 3:] * spec_dr_rad
+
+
+# ------------------------------------------------------------------------------- images
+def relative_depth(depth_m, z_centre_m) -> np.ndarray:
+    """Depth relative to the object's origin, :math:`clip(z - z_c, -F, F)` with ``F = FAR_M``;
+    missing pixels (0) take ``+F`` (far). float32 metres; ``z_centre_m`` broadcasts."""
+    d = np.asarray(depth_m, dtype=np.float32)
+    zc = np.asarray(z_centre_m, dtype=np.float32)
+    return np.where(d > 0, np.clip(d - zc, -FAR_M, FAR_M), np.float32(FAR_M)).astype(np.float32)
+
+
+def _intrinsic_arrays(intr, n_dims: int):
+    """fx, fy, cx, cy of one :class:`Intrinsics` or a list of them (one per leading index),
+    shaped to broadcast against (..., H, W)."""
+    intrs = [intr] if isinstance(intr, Intrinsics) else list(intr)
+    k = np.array([[c.fx, c.fy, c.cx, c.cy] for c in intrs], np.float32)
+    shape = (-1,) + (1,) * 2 if n_dims == 3 else (1, 1)
+    return [k[:, j].reshape(shape) if n_dims == 3 else k[0, j] for j in range(4)]
+
+
+def _max3x3(z):
+    """3 x 3 maximum filter over the last two axes (edges replicated)."""
+    p = np.pad(z, [(0, 0)] * (z.ndim - 2) + [(1, 1), (1, 1)], mode="edge")
+    H, W = z.shape[-2:]
+    return np.max([p[..., i:i + H, j:j + W] for i in range(3) for j in range(3)], axis=0)
+
+
+def depth_normals(depth_m, intr) -> np.ndarray:
+    """Unit surface normals (..., H, W, 3) in the camera frame, facing the camera, from rendered
+    z-depth (H, W) or a batch (N, H, W) with one :class:`Intrinsics` per image:
+    :math:`n \\propto \\partial_u P \\times \\partial_v P` with
+    :math:`P = z\\,((u - c_x)/f_x, (v - c_y)/f_y, 1)`. Background pixels are filled from their
+    neighbours first so that silhouettes keep one-sided differences."""
+    z = np.asarray(depth_m, dtype=np.float32)
+    fx, fy, cx, cy = _intrinsic_arrays(intr, z.ndim)
+    filled = np.where(z > 0, z, _max3x3(z))
+    H, W = z.shape[-2:]
+    u, v = np.meshgrid(np.arange(W, dtype=np.float32), np.arange(H, dtype=np.float32))
+    P = np.stack([(u - cx) / fx * filled, (v - cy) / fy * filled, filled], axis=-1)
+    n = np.cross(np.gradient(P, axis=-2), np.gradient(P, axis=-3))
+    norm = np.linalg.norm(n, axis=-1, keepdims=True)
+    n = np.where(norm > 0, n / np.maximum(norm, 1e-12), np.array([0.0, 0.0, -1.0], np.float32))
+    flip = np.sum(n * P, axis=-1) > 0          # make them face the camera (n . P < 0)
+    n[flip] = -n[flip]
+    return n.astype(np.float32)
+
+
+def shade(albedo, depth_m, intr, direction_cam=(0.0, 0.3, 1.0), intensity=3.0, ambient=0.35,
+          color=(1.0, 1.0, 1.0)) -> np.ndarray:
+    """Lambertian shading of an unlit render, as pyrender's diffuse term with one directional light
+    shining along ``direction_cam``: :math:`c = a\\,(k_a + \\frac{I}{\\pi} \\max(0, -n \\cdot l))`.
+    One image (H, W, 3) or a batch (N, H, W, 3) with per-image intrinsics and, optionally, per-image
+    lights (``direction_cam`` (N, 3), ``intensity`` and ``ambient`` (N,), ``color`` (N, 3)).
+    uint8; background pixels stay 0."""
+    depth_m = np.asarray(depth_m)
+    l = np.asarray(direction_cam, dtype=np.float32)
+    l = l / np.linalg.norm(l, axis=-1, keepdims=True)
+    n = depth_normals(depth_m, intr)
+    batch = depth_m.ndim == 3
+    if batch and l.ndim == 2:
+        lam = -np.einsum("nhwk,nk->nhw", n, l)
+    else:
+        lam = -(n @ l)
+    lam = np.clip(lam, 0.0, None)
+
+    amb = np.asarray(ambient, np.float32)
+    inten = np.asarray(intensity, np.float32)
+    if batch and amb.ndim == 1:
+        amb = amb[:, None, None]
+    if batch and inten.ndim == 1:
+        inten = inten[:, None, None]
+    col = np.asarray(color, np.float32)
+    if batch and col.ndim == 2:
+        col = col[:, None, None, :]
+    gain = (amb + inten / np.float32(np.pi) * lam)[..., None] * col
+    out = np.asarray(albedo, np.float32) * gain
+    out[depth_m <= 0] = 0
+    return np.clip(out, 0, 255).astype(np.uint8)
+
+
+def random_lights(rng, n: int) -> dict:
+    """``n`` random directional lights from the camera's side of the object, with random strength,
+    ambient and a slight tint (arrays for :func:`shade`)."""
+    d = sample_directions(rng, n)
+    d[:, 2] = np.abs(d[:, 2]) + 0.2
+    return {"direction_cam": d, "intensity": rng.uniform(1.5, 4.5, n), "ambient": rng.uniform(0.15, 0.6, n),
+            "color": rng.uniform(0.85, 1.0, (n, 3))}
+
+
+def random_light(rng) -> dict:
+    """A random directional light from the camera's side of the object, with random strength,
+    ambient and a slight tint."""
+    d = sample_directions(rng, 1)[0]
+    d[2] = abs(d[2]) + 0.2
+    return {"direction_cam": tuple(d), "intensity": float(rng.uniform(1.5, 4.5)), "ambient": float(rng.uniform(0.15, 0.6)),
+            "color": tuple(rng.uniform(0.85, 1.0, 3))}
+
+
+def random_light(rng) -> dict:
+    """One random light (:func:`random_lights`)."""
+    L = random_lights(rng, 1)
+    return {"direction_cam": tuple(L["direction_cam"][0]), "intensity": float(L["intensity"][0]),
+            "ambient": float(L["ambient"][0]), "color": tuple(L["color"][0])}
+
+
+def crop_windows(poses, width_m: float, margin: float, intr: Intrinsics, out_px: int) -> list:
+    """The crop intrinsics of each pose's window (:func:`sixdof.camera.object_crop_window`)."""
+    return [intr.cropped(*object_crop_window(T[:3, 3], width_m * (1.0 + margin), intr), out_px) for T in poses]
+
+
+def kinect_depth_resolution(depth, crop: Intrinsics, kinect_fx: float):
+    """Resample a crop's depth to the angular resolution of the Kinect V2 depth camera: when the
+    crop samples more densely (:math:`f_{crop} > f_{kinect}`), average-free nearest-neighbour
+    down-sampling by :math:`f_{crop} / f_{kinect}` and back (a depth sensor does not blend)."""
+    k = crop.fx / kinect_fx
+    if k <= 1.0:
+        return depth
+    S = depth.shape[0]
+    small = max(2, int(round(S / k)))
+    d = cv2.resize(depth, (small, small), interpolation=cv2.INTER_NEAREST)
+    return cv2.resize(d, (S, S), interpolation=cv2.INTER_NEAREST)
+
+
+class Backgrounds:
+    """Aligned RGB-D frames (colour uint8, depth metres) to composite behind renders: random square
+    crops, their depth shifted behind the object."""
+
+    def __init__(self, rgb, depth_m):
+        self.rgb, self.depth = np.asarray(rgb), np.asarray(depth_m, dtype=np.float32)
+        if self.rgb.ndim != 4 or self.depth.shape != self.rgb.shape[:3] or len(self.rgb) == 0:
+            raise ValueError(f"backgrounds: need (K, H, W, 3) colour and (K, H, W) depth, got {self.rgb.shape} and {self.depth.shape}")
+
+    @classmethod
+    def load(cls, path):
+        path = Path(path)
+        try:
+            with np.load(path) as f:
+                return cls(f["rgb"], f["depth_m"])
+        except (OSError, KeyError, ValueError) as exc:
+            raise ValueError(f"{path}: not a backgrounds file (rgb, depth_m): {exc}") from None
+
+    def sample(self, rng, S: int):
+        """``(rgb (S, S, 3) uint8, depth relative to its median, float32 m; 0 = missing)``."""
+        k = int(rng.integers(len(self.rgb)))
+        H, W = self.depth.shape[1:]
+        side = int(rng.integers(min(H, W) // 4, min(H, W) + 1))
+        r0, c0 = int(rng.integers(0, H - side + 1)), int(rng.integers(0, W - side + 1))
+        rgb = cv2.resize(self.rgb[k, r0:r0 + side, c0:c0 + side], (S, S), interpolation=cv2.INTER_AREA)
+        d = cv2.resize(self.depth[k, r0:r0 + side, c0:c0 + side], (S, S), interpolation=cv2.INTER_NEAREST)
+        valid = d > 0
+        if valid.any():
+            d = np.where(valid, d - np.median(d[valid]), 0.0)
+        return rgb, d.astype(np.float32), valid
+
+
+class HandSprites:
+    """A bank of rendered hand-and-forearm crops (the simulator's hand mesh) at random orientations,
+    pasted as occluders 0-500 mm in front of the object."""
+
+    def __init__(self, renderer, rng, n: int = 24, S: int = 64):
+        from .scene import hand
+
+        if not renderer.has_mesh("synth_hand"):
+            renderer.add_mesh("synth_hand", hand())
+        poses = np.stack([make_pose(Rotation.random(rng=rng).as_matrix(), [0.0, 0.0, 0.5]) for _ in range(n)])
+        crops = crop_windows(poses, 0.22, 0.0, SYNTH_CAMERA, S)
+        self.albedo, self.depth, self.mask = renderer.render_tiles("synth_hand", poses, crops)
+        self.crops = crops
+        self.depth = np.where(self.mask, self.depth - 0.5, 0.0).astype(np.float32)  # relative to the palm
+
+    def paste(self, rng, rgb, rel_depth, light):
+        """Paste one random hand over ``rgb`` / ``rel_depth`` (relative to the object), in place."""
+        S = rgb.shape[0]
+        k = int(rng.integers(len(self.mask)))
+        size = int(rng.uniform(0.4, 1.0) * S)
+        col = cv2.resize(shade(self.albedo[k], np.where(self.mask[k], self.depth[k] + 0.5, 0), self.crops[k], **light), (size, size),
+                         interpolation=cv2.INTER_NEAREST)
+        dep = cv2.resize(self.depth[k], (size, size), interpolation=cv2.INTER_NEAREST)
+        msk = cv2.resize(self.mask[k].astype(np.uint8), (size, size), interpolation=cv2.INTER_NEAREST).astype(bool)
+        dep = dep - rng.uniform(0.05, FAR_M)                      # the palm 50-500 mm in front
+        cy, cx = rng.integers(0, S, 2)
+        r0, c0 = cy - size // 2, cx - size // 2
+        rs, cs = slice(max(0, r0), min(S, r0 + size)), slice(max(0, c0), min(S, c0 + size))
+        ss = (slice(rs.start - r0, rs.stop - r0), slice(cs.start - c0, cs.stop - c0))
+        m = msk[ss] & (dep[ss] < rel_depth[rs, cs])
+        rgb[rs, cs][m] = col[ss][m]
+        rel_depth[rs, cs][m] = np.clip(dep[ss][m], -FAR_M, FAR_M)
+
+
+def augment_observed(rng, rgb, rel_depth, mask, crop: Intrinsics, aug: dict, backgrounds, hands, kinect_fx: float):
+    """The observation augmentations of image B, in place order: background, hand, HSV jitter, RGB
+    noise, blur, depth noise, Kinect depth resolution. Returns ``(rgb, rel_depth, dropout)``
+    with ``dropout`` 0 (none), 1 (RGB dropped) or 2 (depth dropped), applied at training time."""
+    S = rgb.shape[0]
+    if backgrounds is not None and rng.random() < aug["background"]:
+        b_rgb, b_d, b_valid = backgrounds.sample(rng, S)
+        behind = rng.uniform(0.1, FAR_M)
+        empty = ~mask
+        rgb[empty] = b_rgb[empty]
+        rel_depth[empty] = np.where(b_valid, np.clip(b_d + behind, -FAR_M, FAR_M), FAR_M)[empty]
+    if hands is not None and rng.random() < aug["hand"]:
+        hands.paste(rng, rgb, rel_depth, random_light(rng))
+    if rng.random() < aug["hsv"]:
+        hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV).astype(np.float32)
+        hsv[..., 0] = (hsv[..., 0] + rng.uniform(-3, 3)) % 180
+        hsv[..., 1:] *= rng.uniform(0.8, 1.2, 2)
+        rgb = cv2.cvtColor(np.clip(hsv, 0, 255).astype(np.uint8), cv2.COLOR_HSV2RGB)
+    sigma = rng.uniform(0, aug["rgb_noise"])
+    if sigma > 0:
+        rgb = np.clip(rgb + rng.normal(0, sigma, rgb.shape), 0, 255).astype(np.uint8)
+    if rng.random() < aug["blur"]:
+        rgb = cv2.GaussianBlur(rgb, (0, 0), rng.uniform(0.3, 1.0))
+    valid = rel_depth < FAR_M
+    sd = rng.uniform(0, aug["depth_noise_mm"]) * 1e-3
+    if sd > 0:
+        rel_depth = np.where(valid, np.clip(rel_depth + rng.normal(0, sd, rel_depth.shape), -FAR_M, FAR_M), FAR_M).astype(np.float32)
+    if rng.random() < aug["kinect_depth"]:
+        rel_depth = kinect_depth_resolution(rel_depth, crop, kinect_fx)
+    dropout = 0
+    if rng.random() < aug["dropout"]:
+        dropout = int(rng.integers(1, 3))
+    return rgb, rel_depth, dropout
+
+
+# ------------------------------------------------------------------------------- pairs
+def make_pairs(renderer, key: str, width_m: float, spec: PairSpec, rng, n: int, backgrounds=None, hands=None,
+               camera: Intrinsics = SYNTH_CAMERA) -> dict:
+    """``n`` training pairs of one object (mesh ``key`` uploaded to ``renderer``), rendered as two
+    tile atlases (poses A and B). Returns the arrays of one chunk (see :func:`synthesize`)."""
+    from .kinect import DEPTH
+
+    T_a = sphere_poses(rng, n, spec.radius_m)
+    dt, rv = sample_pose_changes(rng, n, spec.dt_m, spec.dr_rad, spec.sampler)
+    T_b = apply_pose_change(T_a, dt, rv)
+    crops = crop_windows(T_a, width_m, spec.margin, camera, spec.crop_px)
+    alb_a, dep_a, msk_a = renderer.render_tiles(key, T_a, crops)
+    alb_b, dep_b, msk_b = renderer.render_tiles(key, T_b, crops)
+    S = spec.crop_px
+    out = {"rgb_a": np.zeros((n, S, S, 3), np.uint8), "depth_a": np.zeros((n, S, S), np.float16),
+           "rgb_b": np.zeros((n, S, S, 3), np.uint8), "depth_b": np.zeros((n, S, S), np.float16),
+           "label": encode_labels(dt, rv, spec.dt_m, spec.dr_rad), "delta": np.concatenate([dt, rv], 1).astype(np.float32),
+           "dropout": np.zeros(n, np.uint8), "T_a": T_a.astype(np.float32)}
+    kinect_fx = DEPTH.fx  # the depth sensor's focal length: its angular resolution
+    z_c = T_a[:, 2, 3]
+    out["rgb_a"] = shade(alb_a, dep_a, crops, **DEFAULT_LIGHT)
+    out["depth_a"] = relative_depth(dep_a, z_c[:, None, None]).astype(np.float16)
+    rgb_b = shade(alb_b, dep_b, crops, **random_lights(rng, n))
+    rel_b = relative_depth(dep_b, z_c[:, None, None])
+    for i in range(n):
+        rgb, d_b, drop = augment_observed(rng, rgb_b[i], rel_b[i], msk_b[i], crops[i], spec.augment, backgrounds, hands,
+                                          kinect_fx)
+        out["rgb_b"][i], out["depth_b"][i], out["dropout"][i] = rgb, d_b, drop
+    return out
+
+
+def make_pairs_naive(renderer, key: str, width_m: float, spec: PairSpec, rng, n: int, backgrounds=None, hands=None,
+                     camera: Intrinsics = SYNTH_CAMERA) -> dict:
+    """The naive generator, for the benchmark: the same pairs drawn the same way, but each image
+    is one full-frame lit render (:meth:`sixdof.render.Renderer.render`) cropped afterwards."""
+    from .camera import crop_image
+    from .kinect import DEPTH
+    from .render import Light
+
+    T_a = sphere_poses(rng, n, spec.radius_m)
+    dt, rv = sample_pose_changes(rng, n, spec.dt_m, spec.dr_rad, spec.sampler)
+    T_b = apply_pose_change(T_a, dt, rv)
+    S = spec.crop_px
+    out = {"rgb_a": [], "depth_a": [], "rgb_b": [], "depth_b": [], "dropout": []}
+    for i in range(n):
+        win = object_crop_window(T_a[i, :3, 3], width_m * (1.0 + spec.margin), camera)
+        crop = camera.cropped(*win, S)
+        z_c = T_a[i, 2, 3]
+        ra = renderer.render([(key, T_a[i])], camera, light=Light(**DEFAULT_LIGHT))
+        lb = random_light(rng)
+        rb = renderer.render([(key, T_b[i])], camera, light=Light(**lb))
+        d_b = crop_image(rb.depth, win, S)
+        rgb_b, d_b, drop = augment_observed(rng, crop_image(rb.rgb, win, S), relative_depth(d_b, z_c), d_b > 0, crop,
+                                            spec.augment, backgrounds, hands, DEPTH.fx)
+        out["rgb_a"].append(crop_image(ra.rgb, win, S))
+        out["depth_a"].append(relative_depth(crop_image(ra.depth, win, S), z_c))
+        out["rgb_b"].append(rgb_b)
+        out["depth_b"].append(d_b)
+        out["dropout"].append(drop)
+    return {k: np.stack(v) for k, v in out.items()}
+
+
+def channel_sums(chunk: dict) -> np.ndarray:
+    """``(8, 3)`` float64: per channel (:data:`CHANNELS`) the count, sum and sum of squares over
+    every pixel of a chunk (RGB in 8-bit levels, depth in relative metres)."""
+    rows = []
+    for s in ("a", "b"):
+        rgb = chunk[f"rgb_{s}"].astype(np.float64)
+        for c in range(3):
+            x = rgb[..., c]
+            rows.append((x.size, x.sum(), np.square(x).sum()))
+        d = chunk[f"depth_{s}"].astype(np.float64)
+        rows.append((d.size, d.sum(), np.square(d).sum()))
+    return np.array(rows, np.float64)
+
+
+def stats_from_sums(sums) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and (population) std per channel from :func:`channel_sums` totals:
+    :math:`\\mu = S_1 / N`, :math:`\\sigma = \\sqrt{S_2 / N - \\mu^2}`."""
+    s = np.asarray(sums, np.float64)
+    mean = s[:, 1] / s[:, 0]
+    std = np.sqrt(np.maximum(s[:, 2] / s[:, 0] - mean ** 2, 1e-12))
+    return mean, std
+
+
+# ------------------------------------------------------------------------------ datasets
+_ARRAYS = {"rgb_a": (np.uint8, "SS3"), "depth_a": (np.float16, "SS"), "rgb_b": (np.uint8, "SS3"),
+           "depth_b": (np.float16, "SS"), "label": (np.float32, (6,)), "delta": (np.float32, (6,)),
+           "dropout": (np.uint8, ()), "T_a": (np.float32, (4, 4))}
+
+
+def _shape(code, S):
+    return {"SS3": (S, S, 3), "SS": (S, S)}.get(code, code) if isinstance(code, str) else tuple(code)
+
+
+_WORKER: dict = {}
+
+
+def _worker_init(object_id, mesh_path, width_m, spec_dict, backgrounds_path, seed):
+    from .meshes import load_mesh
+    from .render import get_renderer
+
+    r = get_renderer(msaa=False)
+    r.add_mesh(f"synth_{object_id}", load_mesh(mesh_path))
+    spec = PairSpec(**spec_dict)
+    _WORKER.update(renderer=r, key=f"synth_{object_id}", width_m=width_m, spec=spec,
+                   backgrounds=Backgrounds.load(backgrounds_path) if backgrounds_path else None,
+                   hands=HandSprites(r, np.random.default_rng([seed, 2**31]), S=spec.crop_px) if spec.augment["hand"] > 0 else None,
+                   seed=seed)
+
+
+def _worker_chunk(args):
+    import zarr
+
+    store, k, n = args
+    w = _WORKER
+    rng = np.random.default_rng([w["seed"], k])   # the chunk's own stream: any worker count, same data
+    chunk = make_pairs(w["renderer"], w["key"], w["width_m"], w["spec"], rng, n, w["backgrounds"], w["hands"])
+    g = zarr.open_group(store, mode="r+")
+    P = g["label"].chunks[0]
+    for name, a in chunk.items():
+        g[name][k * P:k * P + n] = a
+    return k, channel_sums(chunk)
+
+
+def synthesize(out_zarr, object_id: str, mesh_path, width_m: float, n_pairs: int, spec: PairSpec, seed: int,
+               backgrounds_path=None, processes: int = 1, chunk_pairs: int = 64, progress=None) -> dict:
+    """Write ``n_pairs`` pairs of one object to a new zarr store (atomically: a temporary folder
+    renamed at the end). ``processes`` workers (spawned, one renderer each) fill whole chunks of
+    ``chunk_pairs`` pairs; chunk k draws from ``default_rng([seed, k])``, so the data do not depend
+    on the number of processes. Callers' main modules must be import-safe (spawn re-imports them:
+    guard scripts with ``if __name__ == "__main__"``). Returns the store's attributes."""
+    import zarr
+
+    if n_pairs < 1:
+        raise ValueError(f"{out_zarr}: n_pairs must be >= 1, got {n_pairs}")
+    S = spec.crop_px
+    n_chunks = -(-n_pairs // chunk_pairs)
+    with atomic.atomic_path(out_zarr) as tmp:
+        g = zarr.open_group(str(tmp), mode="w")
+        comp = zarr.codecs.BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
+        for name, (dt, code) in _ARRAYS.items():
+            shp = _shape(code, S)
+            g.create_array(name, shape=(n_pairs,) + shp, chunks=(chunk_pairs,) + shp, dtype=dt, compressors=comp, fill_value=0)
+        jobs = [(str(tmp), k, min(chunk_pairs, n_pairs - k * chunk_pairs)) for k in range(n_chunks)]
+        init = (object_id, str(mesh_path), float(width_m), spec.to_dict(), str(backgrounds_path) if backgrounds_path else None, seed)
+        sums = {}
+        # workers are always separate processes (even one): each holds its own renderer, set up
+        # for small crops, whatever the calling process has already drawn
+        pool = mp.get_context("spawn").Pool(max(1, processes), initializer=_worker_init, initargs=init)
+        results = pool.imap_unordered(_worker_chunk, jobs)
+        try:
+            for done, (k, s) in enumerate(results, 1):
+                sums[k] = s
+                if progress:
+                    progress(done, n_chunks)
+        finally:
+            pool.close()
+            pool.join()
+        sums = np.sum([sums[k] for k in sorted(sums)], axis=0)  # a fixed order: the same bits every run
+        mean, std = stats_from_sums(sums)
+        attrs = {"format": FORMAT, "format_version": FORMAT_VERSION, "object": object_id, "width_m": float(width_m),
+                 "n_pairs": int(n_pairs), "seed": int(seed), "spec": spec.to_dict(), "channels": list(CHANNELS),
+                 "far_m": FAR_M, "camera": SYNTH_CAMERA.to_dict(), "channel_sums": sums.tolist(),
+                 "mean": mean.tolist(), "std": std.tolist()}
+        g.attrs.update(attrs)
+    return attrs
+
+
+def open_pairs(path):
+    """Open a pair store for reading, checking its format, arrays and sizes; raises ``ValueError``
+    naming the store and the problem."""
+    import zarr
+
+    path = Path(path)
+    try:
+        g = zarr.open_group(str(path), mode="r")
+        attrs = dict(g.attrs)
+    except Exception as exc:  # zarr raises several types for a missing or broken store
+        raise ValueError(f"{path}: not a readable zarr pair store ({type(exc).__name__}: {exc})") from None
+    if attrs.get("format") != FORMAT:
+        raise ValueError(f"{path}: format {attrs.get('format')!r}, expected {FORMAT!r}")
+    n, S = attrs["n_pairs"], attrs["spec"]["crop_px"]
+    for name, (dt, code) in _ARRAYS.items():
+        if name not in g:
+            raise ValueError(f"{path}: array {name!r} is missing")
+        a = g[name]
+        if a.shape != (n,) + _shape(code, S) or a.dtype != np.dtype(dt):
+            raise ValueError(f"{path}: array {name!r} is {a.dtype}{a.shape}, expected {np.dtype(dt)}{(n,) + _shape(code, S)}")
+    return g
+
+
+def union_stats(stores) -> tuple[np.ndarray, np.ndarray]:
+    """Exact channel mean and std over the union of several pair stores (from their sums)."""
+    return stats_from_sums(sum(np.asarray(dict(open_pairs(s).attrs)["channel_sums"]) for s in stores))
+
+
+# ------------------------------------------------------------------------------ backgrounds
+def extract_backgrounds(raw_session_dir, out_npz, max_frames: int = 64, size=(320, 180)) -> dict:
+    """Aligned RGB-D backgrounds from a recording of the empty rig: each colour frame with the
+    depth registered to it (factory calibration), both resized to ``size``; written atomically."""
+    from .camera import PinholeToDistorted, depth_mm_to_m, register_depth
+    from .kinect import open_recording
+
+    rec = open_recording(raw_session_dir)
+    calib = rec.calibration
+    n = rec.n_frames("color")
+    if n == 0:
+        raise ValueError(f"{raw_session_dir}: no colour frames to use as backgrounds")
+    idx = np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
+    rays = PinholeToDistorted(calib.depth).rays[..., :2]
+    rgbs, depths = [], []
+    for i in idx:
+        z = register_depth(depth_mm_to_m(rec.depth_mm(int(min(i, rec.n_frames("depth") - 1)))), calib.depth, calib.color,
+                           calib.T_depth_to_color, rays=rays)
+        rgbs.append(cv2.resize(rec.color(int(i)), size, interpolation=cv2.INTER_AREA))
+        depths.append(cv2.resize(z, size, interpolation=cv2.INTER_NEAREST))
+    with atomic.atomic_path(out_npz) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, rgb=np.stack(rgbs), depth_m=np.stack(depths))
+    return {"frames": len(idx), "size": list(size)}
+
+
+def backgrounds_from_folder(folder, out_npz, size=(320, 180)) -> dict:
+    """Backgrounds from any folder of RGB-D frames: ``<name>.png`` colour with ``<name>d.png``
+    16-bit depth in mm beside it (the release layout), already aligned."""
+    folder = Path(folder)
+    pairs = sorted(p for p in folder.glob("*.png") if not p.stem.endswith("d") and (folder / f"{p.stem}d.png").is_file())
+    if not pairs:
+        raise ValueError(f"{folder}: no <name>.png / <name>d.png RGB-D pairs found")
+    rgbs, depths = [], []
+    for p in pairs:
+        rgb = cv2.imread(str(p), cv2.IMREAD_COLOR)
+        d = cv2.imread(str(folder / f"{p.stem}d.png"), cv2.IMREAD_UNCHANGED)
+        if rgb is None or d is None or d.dtype != np.uint16:
+            raise ValueError(f"{p}: unreadable colour, or its depth is not 16-bit")
+        rgbs.append(cv2.resize(rgb[..., ::-1], size, interpolation=cv2.INTER_AREA))
+        depths.append(cv2.resize(d.astype(np.float32) / 1000.0, size, interpolation=cv2.INTER_NEAREST))
+    with atomic.atomic_path(out_npz) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, rgb=np.stack(rgbs), depth_m=np.stack(depths))
+    return {"frames": len(pairs), "size": list(size)}
+
+
+def write_stats_json(path, stores) -> dict:
+    mean, std = union_stats(stores)
+    out = {"channels": list(CHANNELS), "mean": mean.tolist(), "std": std.tolist(), "stores": [str(s) for s in stores]}
+    atomic.write_text(path, json.dumps(out, indent=2))
+    return out

@@ -1,0 +1,40 @@
+"""The three pose-change networks: shapes, gradients, the paper's layout."""
+import pytest
+import torch
+
+from sixdof.networks import ARCHITECTURES, build, n_parameters
+
+
+@pytest.mark.parametrize("arch", ARCHITECTURES)
+@pytest.mark.parametrize("px", [32, 64])
+def test_output_shape_and_gradients_reach_every_layer(arch, px):
+    torch.manual_seed(0)
+    net = build({"architecture": arch, "input_px": px, "width": 0.25})
+    xa, xb = torch.randn(4, 4, px, px), torch.randn(4, 4, px, px)
+    y = net(xa, xb)
+    assert y.shape == (4, 6)
+    y.square().mean().backward()
+    for name, p in net.named_parameters():
+        assert p.grad is not None and p.grad.abs().sum() > 0, f"no gradient reaches {name}"
+    if arch != "garon2018":
+        assert y.abs().max() <= 1.0  # tanh output
+
+
+def test_paper_network_at_full_size():
+    net = build({"architecture": "garon2018", "input_px": 150, "width": 1.0}).eval()
+    with torch.no_grad():
+        z = net.trunk(torch.cat([net.stream_a(torch.zeros(1, 4, 150, 150)), net.stream_b(torch.zeros(1, 4, 150, 150))], 1))
+    # streams: conv3-96 -> pool -> fire-48-96 (+96 skip) -> pool: 192 each, 384 concatenated;
+    # fire-96-384 (+384) -> 768, fire-192-768 (+768) -> 1536, fire-384-768 (+1536) -> 2304; 150 / 2^5 -> 4
+    assert z.shape == (1, 2304, 4, 4)
+    assert net.head[1].in_features == 2304 * 16 and net.head[1].out_features == 500
+    assert 2e7 < n_parameters(net) < 2.5e7
+    release = build({"architecture": "garon2018_release", "input_px": 150, "width": 1.0})
+    assert release.head[1].in_features == 1536 * 16   # the release's 4x4x1536
+
+
+def test_unknown_architecture():
+    with pytest.raises(ValueError, match="architecture"):
+        build({"architecture": "resnet", "input_px": 64})
+    with pytest.raises(ValueError, match="too small"):
+        build({"architecture": "garon2018", "input_px": 16})

@@ -1,0 +1,217 @@
+"""Training pairs: samplers, crops, the tile atlas, shading, statistics, the pair store."""
+import numpy as np
+import pytest
+import trimesh
+from scipy import stats
+
+from sixdof.camera import Intrinsics, crop_image, object_crop_window
+from sixdof.geometry import apply_pose_change, make_pose, pose_change_between, random_rotations
+from sixdof.synth import (SYNTH_CAMERA, PairSpec, channel_sums, crop_windows, decode_labels, encode_labels,
+                          kinect_depth_resolution, make_pairs, open_pairs, relative_depth, sample_directions,
+                          sample_pose_changes, shade, sphere_poses, stats_from_sums, synthesize)
+
+
+def test_directions_are_uniform_on_the_sphere(rng):
+    d = sample_directions(rng, 20000)
+    assert np.allclose(np.linalg.norm(d, axis=1), 1.0)
+    assert np.abs(d.mean(axis=0)).max() < 0.02
+    assert np.abs(d.T @ d / len(d) - np.eye(3) / 3).max() < 0.01       # isotropic second moment
+    assert stats.kstest(d[:, 2], "uniform", args=(-1, 2)).pvalue > 1e-3  # Archimedes: z ~ U(-1, 1)
+    az = np.arctan2(d[:, 1], d[:, 0])
+    assert stats.kstest(az, "uniform", args=(-np.pi, 2 * np.pi)).pvalue > 1e-3
+
+
+def test_paper_sampler_magnitudes_are_half_normal(rng):
+    dt, rv = sample_pose_changes(rng, 20000, 0.03, np.deg2rad(20), "paper")
+    for x, D in ((dt, 0.03), (rv, np.deg2rad(20))):
+        m = np.linalg.norm(x, axis=1)
+        assert stats.kstest(m, "halfnorm", args=(0, D)).pvalue > 1e-3
+        assert np.abs((x / m[:, None]).mean(axis=0)).max() < 0.02
+
+
+def test_release_sampler_is_truncated_and_uniform2017_is_per_axis(rng):
+    D = 0.03
+    dt, rv = sample_pose_changes(rng, 20000, D, 0.3, "release")
+    m = np.linalg.norm(dt, axis=1)
+    assert m.max() <= D + 1e-12
+    # N(0, D/2) truncated at 2 sigma: |m| follows the half-normal conditioned on |m| <= D
+    assert stats.kstest(m, stats.truncnorm(0, 2, scale=D / 2).cdf).pvalue > 1e-3
+    dt, rv = sample_pose_changes(rng, 20000, D, np.deg2rad(10), "uniform2017")
+    assert np.abs(dt).max() <= D and abs(dt.var() - D ** 2 / 3) < 0.05 * D ** 2 / 3
+    assert stats.kstest(dt[:, 0], "uniform", args=(-D, 2 * D)).pvalue > 1e-3
+    with pytest.raises(ValueError, match="sampler"):
+        sample_pose_changes(rng, 3, D, 0.1, "nope")
+
+
+def test_pose_change_round_trip_and_labels(rng):
+    T = np.stack([make_pose(R, rng.normal(0, 1, 3)) for R in random_rotations(50, rng)])
+    dt, rv = sample_pose_changes(rng, 50, 0.03, 0.3)
+    T2 = apply_pose_change(T, dt, rv)
+    dt2, rv2 = pose_change_between(T, T2)
+    assert np.allclose(dt2, dt) and np.allclose(rv2, rv)
+    # the rotation is about the object's origin: the origin moves by dt exactly
+    assert np.allclose(T2[:, :3, 3] - T[:, :3, 3], dt)
+    y = encode_labels(dt, rv, 0.03, 0.3)
+    back_t, back_r = decode_labels(y, 0.03, 0.3)
+    assert np.allclose(back_t, dt, atol=1e-7) and np.allclose(back_r, rv, atol=1e-6)
+
+
+def test_sphere_poses_look_at_the_object(rng):
+    T = sphere_poses(rng, 200, (0.4, 1.5))
+    t = T[:, :3, 3]
+    assert np.allclose(t[:, :2], 0, atol=1e-9)                     # the origin on the optical axis
+    assert (t[:, 2] >= 0.4 - 1e-9).all() and (t[:, 2] <= 1.5 + 1e-9).all()
+
+
+def sphere_key(renderer, radius=0.05):
+    m = trimesh.creation.icosphere(subdivisions=3, radius=radius)
+    m.visual = trimesh.visual.ColorVisuals(m, vertex_colors=np.tile([200, 100, 50, 255], (len(m.vertices), 1)))
+    renderer.add_mesh("test_sphere", m)
+    return "test_sphere"
+
+
+def test_tiles_match_direct_renders_and_crops_are_centred(rng):
+    from sixdof.render import get_renderer
+
+    r = get_renderer()
+    key = sphere_key(r)
+    T = np.stack([make_pose(R, [rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(0.4, 1.0)])
+                  for R in random_rotations(20, rng)])
+    T[5, :3, 3] = [0.0, 0.0, 0.12]  # very near: projects beyond its crop, drawn alone
+    crops = crop_windows(T, 0.1, 0.1, SYNTH_CAMERA, 32)
+    alb, dep, msk = r.render_tiles(key, T, crops)
+    assert r.tile_stats["tiles"] == 20
+    for i in range(20):
+        ref = r.render([(key, T[i])], crops[i])
+        assert np.array_equal(ref.mask > 0, msk[i])
+        both = msk[i]
+        assert np.abs(ref.depth[both] - dep[i][both]).max() < 1e-4  # 0.1 mm
+        if i != 5:
+            vv, uu = np.nonzero(msk[i])                             # a sphere on the crop's centre
+            assert abs(vv.mean() - 15.5) < 0.5 and abs(uu.mean() - 15.5) < 0.5
+    import cv2
+
+    near = np.stack([cv2.dilate(m.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0 for m in msk])
+    assert (alb[msk] > 0).all() and (alb[~near] == 0).all()        # colour only on (and at the rim of) the object
+
+
+def test_crop_image_samples_the_rays_of_the_cropped_intrinsics():
+    intr = Intrinsics(500.0, 500.0, 319.5, 239.5, 640, 480)
+    u, v = np.meshgrid(np.arange(640), np.arange(480))
+    img = np.stack([u, v], -1)
+    win = object_crop_window([0.05, -0.02, 0.8], 0.2, intr)
+    crop = intr.cropped(*win, 50)
+    out = crop_image(img, win, 50)
+    # output pixel (i, j) comes from the full-image pixel its centre ray hits
+    j, i = 17, 33
+    x = (j - crop.cx) / crop.fx
+    y = (i - crop.cy) / crop.fy
+    assert tuple(out[i, j]) == (int(np.floor(intr.fx * x + intr.cx + 0.5)), int(np.floor(intr.fy * y + intr.cy + 0.5)))
+    edge = crop_image(img, (-10.0, -10.0, 20.0), 20, fill=-1)
+    assert (edge[:10, :10] == -1).all() and (edge[10:, 10:] >= 0).all()
+
+
+def test_shading_known_answer():
+    intr = Intrinsics(100.0, 100.0, 15.5, 15.5, 32, 32)
+    depth = np.full((32, 32), 0.5, np.float32)                     # a wall facing the camera
+    albedo = np.full((32, 32, 3), 100, np.uint8)
+    out = shade(albedo, depth, intr, direction_cam=(0, 0, 1), intensity=2.0, ambient=0.2)
+    assert np.abs(out[8:24, 8:24].astype(float) - 100 * (0.2 + 2.0 / np.pi)).max() <= 1.0
+    side = shade(albedo, depth, intr, direction_cam=(1, 0, 0), intensity=2.0, ambient=0.2)  # grazing light
+    assert np.abs(side[8:24, 8:24].astype(float) - 20).max() <= 1.0
+    # a batch with per-image intrinsics and lights equals image-by-image shading
+    tilted = depth + np.linspace(0, 0.05, 32, dtype=np.float32)[None, :]
+    other = Intrinsics(80.0, 90.0, 14.0, 17.0, 32, 32)
+    batch = shade(np.stack([albedo, albedo]), np.stack([depth, tilted]), [intr, other],
+                  direction_cam=np.array([[0, 0, 1.0], [0.3, 0.2, 1.0]]), intensity=np.array([2.0, 3.0]),
+                  ambient=np.array([0.2, 0.4]), color=np.array([[1, 1, 1.0], [1, 0.9, 0.8]]))
+    one = shade(albedo, tilted, other, direction_cam=(0.3, 0.2, 1.0), intensity=3.0, ambient=0.4, color=(1, 0.9, 0.8))
+    assert np.array_equal(batch[0], out) and np.array_equal(batch[1], one)
+
+
+def test_relative_depth_and_kinect_resolution():
+    d = np.array([[0.0, 0.9], [1.0, 3.0]], np.float32)
+    assert np.allclose(relative_depth(d, 1.0), [[0.5, -0.1], [0.0, 0.5]])
+    crop = Intrinsics(730.912, 730.912, 31.5, 31.5, 64, 64)       # twice the Kinect's angular density
+    z = np.arange(64 * 64, dtype=np.float32).reshape(64, 64)
+    low = kinect_depth_resolution(z, crop, 365.456)
+    assert len(np.unique(low)) == 32 * 32
+    assert kinect_depth_resolution(z, crop.cropped(0, 0, 64, 16), 365.456) is not None
+
+
+def test_channel_statistics_are_over_pixels(rng):
+    chunks = [{"rgb_a": rng.integers(0, 255, (n, 8, 8, 3), dtype=np.uint8), "depth_a": rng.normal(0, 0.1, (n, 8, 8)).astype(np.float16),
+               "rgb_b": rng.integers(0, 255, (n, 8, 8, 3), dtype=np.uint8), "depth_b": rng.normal(0, 0.2, (n, 8, 8)).astype(np.float16)}
+              for n in (3, 7)]
+    mean, std = stats_from_sums(channel_sums(chunks[0]) + channel_sums(chunks[1]))
+    allc = {k: np.concatenate([c[k] for c in chunks]).astype(np.float64) for k in chunks[0]}
+    ref = [allc["rgb_a"][..., c] for c in range(3)] + [allc["depth_a"]] + [allc["rgb_b"][..., c] for c in range(3)] + [allc["depth_b"]]
+    assert np.allclose(mean, [x.mean() for x in ref]) and np.allclose(std, [x.std() for x in ref])
+    # not the mean of per-image standard deviations
+    per_image = np.mean([x.std() for x in allc["depth_b"]])
+    assert abs(per_image - std[7]) > 1e-4
+
+
+def test_pairs_store_is_independent_of_process_count(tmp_path, data_dir):
+    spec = PairSpec(crop_px=24)
+    mesh = data_dir / "objects/lego/model.ply"
+    a = synthesize(tmp_path / "one.zarr", "lego", mesh, 0.12, 40, spec, seed=3, processes=1, chunk_pairs=16)
+    b = synthesize(tmp_path / "two.zarr", "lego", mesh, 0.12, 40, spec, seed=3, processes=2, chunk_pairs=16)
+    ga, gb = open_pairs(tmp_path / "one.zarr"), open_pairs(tmp_path / "two.zarr")
+    for name in ("rgb_a", "depth_b", "label", "dropout"):
+        assert np.array_equal(ga[name][:], gb[name][:])
+    assert a["mean"] == b["mean"] and a["n_pairs"] == 40
+    # labels are the pose changes between the stored pose A and the pose the B image shows
+    assert np.allclose(ga["label"][:, :3] * spec.dt_m, ga["delta"][:, :3], atol=1e-6)
+    assert not list(tmp_path.glob(".*"))                           # no temporary leftovers
+
+
+def test_bad_pair_stores_are_named(tmp_path):
+    import zarr
+
+    with pytest.raises(ValueError, match="not a readable zarr"):
+        open_pairs(tmp_path / "missing.zarr")
+    g = zarr.open_group(str(tmp_path / "other.zarr"), mode="w")
+    g.attrs["format"] = "something-else"
+    with pytest.raises(ValueError, match="other.zarr: format"):
+        open_pairs(tmp_path / "other.zarr")
+    with pytest.raises(ValueError, match="sampler"):
+        PairSpec(sampler="gaussian")
+
+
+def test_make_pairs_images(data_dir):
+    from sixdof.meshes import load_mesh
+    from sixdof.render import get_renderer
+
+    r = get_renderer()
+    r.add_mesh("test_lego", load_mesh(data_dir / "objects/lego/model.ply"))
+    spec = PairSpec(crop_px=32, augment={**PairSpec().augment, "hand": 0.0, "background": 0.0, "dropout": 0.0})
+    out = make_pairs(r, "test_lego", 0.12, spec, np.random.default_rng(0), 8)
+    assert out["rgb_a"].shape == (8, 32, 32, 3) and out["depth_a"].dtype == np.float16
+    # the object sits at the centre of crop A; depth relative to its origin, far elsewhere
+    d = out["depth_a"].astype(np.float32)
+    assert (np.abs(d[:, 14:18, 14:18]) < 0.1).mean() > 0.8 and (d[:, 0, :] == 0.5).mean() > 0.5
+
+
+def test_backgrounds_from_a_folder_of_rgbd_frames(tmp_path, rng):
+    import cv2
+
+    from sixdof.synth import Backgrounds, backgrounds_from_folder
+
+    with pytest.raises(ValueError, match="no <name>.png"):
+        backgrounds_from_folder(tmp_path, tmp_path / "bg.npz")
+    for i in range(2):
+        cv2.imwrite(str(tmp_path / f"{i}.png"), rng.integers(0, 255, (90, 160, 3), dtype=np.uint8))
+        cv2.imwrite(str(tmp_path / f"{i}d.png"), np.full((90, 160), 1500 + i, np.uint16))
+    assert backgrounds_from_folder(tmp_path, tmp_path / "bg.npz", size=(80, 45))["frames"] == 2
+    bg = Backgrounds.load(tmp_path / "bg.npz")
+    rgb, d, valid = bg.sample(rng, 16)
+    assert rgb.shape == (16, 16, 3) and valid.all() and np.allclose(d, 0.0)  # relative to its median
+    cv2.imwrite(str(tmp_path / "2.png"), np.zeros((90, 160, 3), np.uint8))
+    cv2.imwrite(str(tmp_path / "2d.png"), np.zeros((90, 160), np.uint8))  # 8-bit depth: wrong
+    with pytest.raises(ValueError, match="2.png"):
+        backgrounds_from_folder(tmp_path, tmp_path / "bg2.npz")
+    assert not (tmp_path / "bg2.npz").exists()
+    (tmp_path / "junk.npz").write_bytes(b"nope")
+    with pytest.raises(ValueError, match="junk.npz"):
+        Backgrounds.load(tmp_path / "junk.npz")

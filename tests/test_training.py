@@ -1,0 +1,97 @@
+"""Training: a tiny run learns, resumption ends as an uninterrupted run, saved models, the plan."""
+import json
+
+import numpy as np
+import pytest
+import torch
+from safetensors.torch import load_file
+
+from sixdof.synth import PairSpec, synthesize
+from sixdof.training import (PairData, _evaluate, dataset_name, load_model, model_plan, parse_dataset_name,
+                             train_model)
+
+NET = {"architecture": "garon2018", "width": 0.125}
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory, data_dir):
+    path = tmp_path_factory.mktemp("pairs") / "lego.zarr"
+    aug = {**PairSpec().augment, "hand": 0.0, "background": 0.0, "dropout": 0.0, "blur": 0.0}
+    synthesize(path, "lego", data_dir / "objects/lego/model.ply", 0.12, 256, PairSpec(crop_px=32, dt_m=0.02, augment=aug),
+               seed=1, processes=2, chunk_pairs=32)
+    return path
+
+
+def train(store, out, **kw):
+    torch.set_num_threads(1)
+    args = dict(epochs=3, batch_size=16, lr=1e-3, val_fraction=0.2, seed=5, device="cpu")
+    args.update(kw)
+    return train_model([store], out, NET, **args)
+
+
+def test_tiny_training_lowers_the_validation_loss(store, tmp_path):
+    summary = train(store, tmp_path / "m", epochs=6)
+    h = summary["history"]
+    assert summary["best_val_loss"] < 0.95 * h[0]["val_loss"] and h[-1]["train_loss"] < 0.8 * h[0]["train_loss"]
+    assert summary["best_val_loss"] == min(x["val_loss"] for x in h)
+    # the saved weights are the best epoch's: evaluating them again gives its validation loss
+    data = PairData([store], 0.2, 5)
+    net, meta = load_model(tmp_path / "m")
+    assert _evaluate(net, data, data.mean, data.std, "cpu", 16) == pytest.approx(summary["best_val_loss"], rel=1e-5)
+    assert summary["n_val"] == round(0.2 * 256) and summary["n_train"] == 256 - summary["n_val"]
+    assert meta["objects"] == ["lego"] and meta["dt_m"] == 0.02 and meta["crop_px"] == 32
+    assert meta["network"]["input_px"] == 32 and len(meta["mean"]) == 8
+    assert not net.training
+
+
+def test_resumed_run_ends_as_an_uninterrupted_one(store, tmp_path):
+    train(store, tmp_path / "full")
+    stopped = train(store, tmp_path / "part", checkpoint_dir=tmp_path / "ckpt", stop_after_epoch=0)
+    assert stopped["stopped_after_epoch"] == 0 and not (tmp_path / "part").exists()
+    resumed = train(store, tmp_path / "part", checkpoint_dir=tmp_path / "ckpt")
+    assert [h["epoch"] for h in resumed["history"]] == [0, 1, 2]
+    a = load_file(str(tmp_path / "full/model.safetensors"))
+    b = load_file(str(tmp_path / "part/model.safetensors"))
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    # a checkpoint of another configuration is not used
+    other = train(store, tmp_path / "other", checkpoint_dir=tmp_path / "ckpt", epochs=1, lr=1e-3)
+    assert [h["epoch"] for h in other["history"]] == [0]
+
+
+def test_bad_model_files_are_named(store, tmp_path):
+    train(store, tmp_path / "m", epochs=1)
+    meta = json.loads((tmp_path / "m/model.json").read_text())
+    with pytest.raises(ValueError, match="model.json: unreadable"):
+        load_model(tmp_path / "nothing")
+    (tmp_path / "m/model.json").write_text(json.dumps({**meta, "format": "pickle"}))
+    with pytest.raises(ValueError, match="format"):
+        load_model(tmp_path / "m")
+    (tmp_path / "m/model.json").write_text(json.dumps({**meta, "network": {**meta["network"], "width": 0.5}}))
+    with pytest.raises(ValueError, match="weights do not match"):
+        load_model(tmp_path / "m")
+    (tmp_path / "m/model.json").write_text(json.dumps(meta))
+    (tmp_path / "m/model.safetensors").write_bytes(b"\x00" * 40)
+    with pytest.raises(ValueError, match="model.safetensors: unreadable"):
+        load_model(tmp_path / "m")
+
+
+SYNTH = {"sampler": "paper", "dt_mm": 30, "dr_deg": 20}
+TRAIN = {"architecture": "garon2018", "width": 0.25, "lr": 1e-3}
+MODELS = {"specific": True, "multi": True, "generic": True, "loo": True,
+          "sweep": {"objects": ["a"], "dt_mm": [10, 30], "dr_deg": [15, 25]},
+          "garon2017": {"sampler": "uniform2017", "dt_mm": 20, "dr_deg": 10, "width": 1.0, "lr": 0.005}}
+
+
+def test_model_plan_and_what_a_new_object_changes():
+    plan = model_plan(MODELS, SYNTH, TRAIN, ["a", "b"], ["x", "y"])
+    assert sorted(plan) == ["garon2017_a", "garon2017_b", "generic", "loo_a", "loo_b", "multi", "specific_a", "specific_b",
+                            "sweep_dt10_dr15_a", "sweep_dt10_dr25_a", "sweep_dt30_dr15_a"]
+    assert plan["loo_a"]["datasets"] == [dataset_name(o, "paper", 30, 20) for o in ("b", "x", "y")]
+    assert plan["generic"]["objects"] == ["x", "y"] and plan["garon2017_a"]["network"]["architecture"] == "garon2017"
+    assert parse_dataset_name(plan["garon2017_b"]["datasets"][0]) == {"object": "b", "sampler": "uniform2017", "dt_mm": 20, "dr_deg": 10}
+    # a new "other" object changes the training sets of multi, generic and every leave-one-out model only
+    more = model_plan(MODELS, SYNTH, TRAIN, ["a", "b"], ["x", "y", "z"])
+    changed = sorted(m for m in plan if plan[m]["datasets"] != more[m]["datasets"])
+    assert changed == ["generic", "loo_a", "loo_b", "multi"]
+    with pytest.raises(ValueError, match="sweep.objects"):
+        model_plan({**MODELS, "sweep": {"objects": ["q"], "dt_mm": [10], "dr_deg": [15]}}, SYNTH, TRAIN, ["a"], [])

@@ -56,3 +56,53 @@ def rotation_error_deg(T1, T2) -> np.ndarray:
 def pose_errors(T_pred, T_gt):
     """``(translation error in mm, rotation error in degrees)`` as the paper's tables report them."""
     return m_to_mm(translation_error_m(T_pred, T_gt)), rotation_error_deg(T_pred, T_gt)
+
+
+# -------------------------------------------------------------- the paper's per-frame measures
+def jitter(poses, skip_until: int = 20):
+    """Stability (Garon et al. 2018, sec. 4.1): the change between consecutive predicted poses,
+    :math:`\\delta_t(t_{i-1}, t_i)` (mm) and :math:`\\delta_R(R_{i-1}, R_i)` (degrees), for the frames
+    ``i > skip_until`` (the authors' evaluation skips indices <= 20) whose two poses are known.
+    Returns ``(frame indices, mm, deg)``."""
+    P = np.asarray(poses, dtype=np.float64)
+    i = np.arange(1, len(P))
+    ok = (i > skip_until) & np.isfinite(P[1:, 0, 0]) & np.isfinite(P[:-1, 0, 0])
+    i = i[ok]
+    return i, m_to_mm(translation_error_m(P[i - 1], P[i])), rotation_error_deg(P[i - 1], P[i])
+
+
+def tracking_errors(pred, gt, gt_valid, reset):
+    """Occlusion and interaction (sec. 4.2, 4.3): per-frame errors against the ground truth, on the
+    frames with a valid ground truth that are not resets (their error is zero by construction and
+    the authors' evaluation drops them). Returns ``(frame indices, mm, deg)``."""
+    pred, gt = np.asarray(pred, dtype=np.float64), np.asarray(gt, dtype=np.float64)
+    ok = np.asarray(gt_valid, bool) & ~np.asarray(reset, bool) & np.isfinite(pred[:, 0, 0])
+    i = np.nonzero(ok)[0]
+    return i, m_to_mm(translation_error_m(pred[i], gt[i])), rotation_error_deg(pred[i], gt[i])
+
+
+def ground_truth_speed(gt, gt_valid):
+    """Inter-frame displacement of the ground truth (sec. 4.3): per frame i,
+    :math:`\\delta_t(t^*_{i-1}, t^*_i)` in mm/frame and :math:`\\delta_R(R^*_{i-1}, R^*_i)` in
+    degrees/frame; NaN where frame i or i - 1 has no valid ground truth (and at frame 0)."""
+    gt = np.asarray(gt, dtype=np.float64)
+    v = np.asarray(gt_valid, bool)
+    mm, deg = np.full(len(gt), np.nan), np.full(len(gt), np.nan)
+    ok = np.zeros(len(gt), bool)
+    ok[1:] = v[1:] & v[:-1]
+    i = np.nonzero(ok)[0]
+    mm[i] = m_to_mm(translation_error_m(gt[i - 1], gt[i]))
+    deg[i] = rotation_error_deg(gt[i - 1], gt[i])
+    return mm, deg
+
+
+def binned_medians(values, keys, edges):
+    """Median of ``values`` in each bin ``(edges[k], edges[k + 1]]`` of ``keys`` (NaN when a bin is
+    empty), and the count per bin."""
+    values, keys = np.asarray(values, dtype=np.float64), np.asarray(keys, dtype=np.float64)
+    med, count = [], []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        sel = (keys > lo) & (keys <= hi) & np.isfinite(values)
+        med.append(float(np.median(values[sel])) if sel.any() else float("nan"))
+        count.append(int(sel.sum()))
+    return np.array(med), np.array(count)

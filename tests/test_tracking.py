@@ -1,0 +1,109 @@
+"""The tracker interface, the protocols and the per-frame measures, checked against direct counts."""
+import numpy as np
+import pytest
+
+from sixdof.camera import Intrinsics
+from sixdof.geometry import make_pose, pose_from_rotvec
+from sixdof.metrics import binned_medians, ground_truth_speed, jitter, tracking_errors
+from sixdof.tracking import (Frame, GroundTruthTracker, StaticTracker, Tracker, load_tracker, protocol_for,
+                             run_protocol)
+
+INTR = Intrinsics(500.0, 500.0, 31.5, 23.5, 64, 48)
+
+
+def frames(n):
+    return [Frame(i, np.zeros((48, 64, 3), np.uint8), np.zeros((48, 64), np.float32), INTR, i / 30.0) for i in range(n)]
+
+
+def moving_gt(n, step_mm=2.0, step_deg=1.0):
+    """An object moving along x by step_mm and turning about y by step_deg per frame."""
+    return np.stack([pose_from_rotvec([0, np.deg2rad(step_deg * i), 0], [0.001 * step_mm * i, 0, 0.8]) for i in range(n)])
+
+
+def test_ground_truth_tracker_scores_zero():
+    gt = moving_gt(60)
+    valid = np.ones(60, bool)
+    valid[30:33] = False
+    for protocol in ("no_reset", "reset", "failures"):
+        out = run_protocol(GroundTruthTracker(), frames(60), gt, valid, protocol)
+        _, mm, deg = tracking_errors(out["pose"], gt, valid, out["reset"])
+        assert mm.max() == 0 and deg.max() < 1e-6 and not out["failure"].any()
+
+
+def test_static_tracker_under_reset_every_15_frames():
+    n = 50
+    gt = moving_gt(n)
+    out = run_protocol(StaticTracker(), frames(n), gt, np.ones(n, bool), "reset")
+    assert np.nonzero(out["reset"])[0].tolist() == [0, 15, 30, 45]
+    idx, mm, deg = tracking_errors(out["pose"], gt, np.ones(n, bool), out["reset"])
+    # a static tracker's error is how far the object moved since the last reset
+    since = idx - 15 * (idx // 15)
+    assert np.allclose(mm, 2.0 * since) and np.allclose(deg, 1.0 * since)
+    # and it has no jitter at all when never reset
+    out = run_protocol(StaticTracker(), frames(n), gt, np.ones(n, bool), "no_reset")
+    i, jmm, jdeg = jitter(out["pose"])
+    assert i.min() == 21 and jmm.max() == 0 and jdeg.max() == 0
+
+
+def test_failures_are_counted_and_reset():
+    # 5 mm per frame: a static tracker exceeds 3 cm from the 7th frame after a reset on; the
+    # failure is declared on the 8th consecutive such frame, and the next frame is a reset
+    n = 60
+    gt = moving_gt(n, step_mm=5.0, step_deg=0.0)
+    out = run_protocol(StaticTracker(), frames(n), gt, np.ones(n, bool), "failures")
+    resets, fails = np.nonzero(out["reset"])[0], np.nonzero(out["failure"])[0]
+    assert resets.tolist()[:3] == [0, 15, 30] and fails.tolist()[:2] == [14, 29]
+    assert len(fails) == len(resets) - 1 or len(fails) == len(resets)
+
+
+def test_resets_wait_for_a_valid_ground_truth():
+    gt = moving_gt(40)
+    valid = np.ones(40, bool)
+    valid[:3] = False
+    valid[15:18] = False
+    out = run_protocol(StaticTracker(), frames(40), gt, valid, "reset")
+    assert np.nonzero(out["reset"])[0].tolist() == [3, 18, 33]
+    assert np.isnan(out["pose"][:3]).all()
+
+
+def test_speed_and_bins():
+    gt = moving_gt(10, step_mm=3.0, step_deg=2.0)
+    valid = np.ones(10, bool)
+    valid[5] = False
+    mm, deg = ground_truth_speed(gt, valid)
+    assert np.isnan(mm[[0, 5, 6]]).all() and np.allclose(mm[[1, 2, 3, 4, 7, 8, 9]], 3.0)
+    assert np.allclose(deg[[1, 9]], 2.0)
+    med, count = binned_medians([1, 2, 3, 10, np.nan], [0.5, 1.0, 1.5, 3.0, 1.0], [0, 1, 2, 4])
+    assert med[0] == 1.5 and med[1] == 3 and med[2] == 10 and count.tolist() == [2, 1, 1]
+
+
+def test_protocols_of_the_paper():
+    assert protocol_for("stability", {"kind": "near"}) == "no_reset"
+    assert protocol_for("occlusion", {"occlusion_percent": 30}) == "reset"
+    assert protocol_for("interaction", {"motion": "full"}) == "reset"
+    assert protocol_for("interaction", {"motion": "hard"}) == "failures"
+
+
+class Broken(Tracker):
+    name = "broken"
+
+    def reset(self, frame, pose):
+        pass
+
+    def track(self, frame):
+        return np.full((4, 4), np.nan)
+
+
+def test_bad_trackers_are_named():
+    with pytest.raises(ValueError, match="broken.*frame 1"):
+        run_protocol(Broken(), frames(5), moving_gt(5), np.ones(5, bool), "no_reset")
+    with pytest.raises(ValueError, match="module:Class"):
+        load_tracker("nonsense")
+    with pytest.raises(ValueError, match="cannot load"):
+        load_tracker("sixdof.tracking:NoSuchTracker")
+    with pytest.raises(ValueError, match="not a sixdof.tracking.Tracker"):
+        load_tracker("sixdof.tracking:Frame")
+    assert load_tracker("test_tracking:Broken").name == "broken"
+    assert isinstance(load_tracker("static"), StaticTracker)
+    with pytest.raises(ValueError, match="protocol"):
+        run_protocol(StaticTracker(), frames(3), moving_gt(3), np.ones(3, bool), "sometimes")

@@ -107,3 +107,60 @@ def test_bad_trackers_are_named():
     assert isinstance(load_tracker("static"), StaticTracker)
     with pytest.raises(ValueError, match="protocol"):
         run_protocol(StaticTracker(), frames(3), moving_gt(3), np.ones(3, bool), "sometimes")
+
+
+# ------------------------------------------------------------------ trackers on rendered frames
+def rendered_frames(mesh_path, poses, intr):
+    """Frames of the object alone rendered at ``poses`` (a clean, perfectly registered RGB-D)."""
+    from sixdof.meshes import load_mesh
+    from sixdof.render import get_renderer
+
+    r = get_renderer()
+    r.add_mesh("test_observed", load_mesh(mesh_path))
+    out = []
+    for i, T in enumerate(poses):
+        res = r.render([("test_observed", T)], intr)
+        out.append(Frame(i, res.rgb, res.depth, intr, i / 30.0))
+    return out
+
+
+CAM = Intrinsics(540.0, 540.0, 159.5, 119.5, 320, 240)
+
+
+def slow_motion(n):
+    return np.stack([pose_from_rotvec([0.3 + 0.01 * i, 0.5, 0.2 - 0.01 * i], [0.002 * i - 0.02, 0.001 * i, 0.7]) for i in range(n)])
+
+
+def test_icp_tracker_follows_a_rendered_object(data_dir):
+    from sixdof.tracking import ICPTracker
+
+    gt = slow_motion(12)
+    fr = rendered_frames(data_dir / "objects/dog/model.ply", gt, CAM)
+    out = run_protocol(ICPTracker(data_dir / "objects/dog/model.ply", 0.187), fr, gt, np.ones(12, bool), "no_reset")
+    _, mm, deg = tracking_errors(out["pose"], gt, np.ones(12, bool), out["reset"])
+    static = run_protocol(StaticTracker(), fr, gt, np.ones(12, bool), "no_reset")
+    _, smm, _ = tracking_errors(static["pose"], gt, np.ones(12, bool), static["reset"])
+    assert np.median(mm) < 3.0 and np.median(deg) < 2.0 and mm[-1] < 0.3 * smm[-1]
+
+
+def test_deep_tracker_sees_what_training_pairs_show(data_dir, tmp_path):
+    """The tracker's two inputs at the true pose: the render (x_pred) and the observed crop
+    (x_obs) of a frame rendered at that pose agree, as image A and a clean image B do."""
+    from sixdof.synth import PairSpec, synthesize
+    from sixdof.tracking import DeepTracker
+    from sixdof.training import train_model
+
+    mesh = data_dir / "objects/lego/model.ply"
+    synthesize(tmp_path / "p.zarr", "lego", mesh, 0.12, 32, PairSpec(crop_px=32), seed=0, processes=1, chunk_pairs=32)
+    train_model([tmp_path / "p.zarr"], tmp_path / "m", {"architecture": "garon2018", "width": 0.125}, epochs=1,
+                batch_size=8, device="cpu")
+    gt = slow_motion(4)
+    fr = rendered_frames(mesh, gt, CAM)
+    tracker = DeepTracker(tmp_path / "m", mesh, 0.12, iterations=2)
+    a, da, b, db = tracker.inputs(fr[0], gt[0])
+    obj = (da < 0.5) & (db < 0.5)
+    assert obj.sum() > 50 and ((da < 0.5) ^ (db < 0.5)).mean() < 0.05   # same silhouette
+    assert np.median(np.abs(da[obj] - db[obj])) < 0.002                 # same depth, metres
+    out = run_protocol(tracker, fr, gt, np.ones(4, bool), "reset")
+    assert np.isfinite(out["pose"]).all() and out["reset"].tolist() == [True, False, False, False]
+    assert tracker.metadata()["iterations"] == 2 and tracker.metadata()["objects"] == ["lego"]

@@ -164,3 +164,150 @@ def run_protocol(tracker: Tracker, frames, gt_poses, gt_valid, protocol: str, re
             if bad_run > fail_frames:
                 failure[i], due = True, True
     return {"pose": pose, "reset": reset, "failure": failure, "time_s": time_s}
+
+
+# ------------------------------------------------------------------ render-and-compare trackers
+def _crop_renderer():
+    """The process's renderer; a tracking process makes it without MSAA, as the pair generator."""
+    from . import render
+
+    return render._RENDERER if render._RENDERER is not None else render.get_renderer(msaa=False)
+
+
+class _ModelCrops:
+    """The object's mesh in the renderer and the crops around a pose, as the training pairs make
+    them (:mod:`sixdof.synth`): one home for the crop convention of trackers and training."""
+
+    def __init__(self, key: str, mesh_path, width_m: float, margin: float, crop_px: int):
+        from .meshes import load_mesh
+
+        self.r = _crop_renderer()
+        self.key, self.width_m, self.margin, self.S = key, float(width_m), float(margin), int(crop_px)
+        if not self.r.has_mesh(key):
+            self.r.add_mesh(key, load_mesh(mesh_path))
+
+    def window(self, pose, intr: Intrinsics):
+        from .camera import object_crop_window
+
+        return object_crop_window(pose[:3, 3], self.width_m * (1.0 + self.margin), intr)
+
+    def render(self, pose, intr: Intrinsics):
+        """``(window, crop intrinsics, albedo, depth m, mask)`` of the render at ``pose``."""
+        win = self.window(pose, intr)
+        crop = intr.cropped(*win, self.S)
+        alb, dep, msk = self.r.render_tiles(self.key, pose[None], [crop])
+        return win, crop, alb[0], dep[0], msk[0]
+
+    def observed(self, frame: Frame, win):
+        """The observed colour and depth (m) in a window (nearest neighbour, zeros outside)."""
+        from .camera import crop_image
+
+        return crop_image(frame.rgb, win, self.S), crop_image(frame.depth_m, win, self.S)
+
+
+class DeepTracker(Tracker):
+    """Garon et al. 2018's tracker with a trained model (:func:`sixdof.training.load_model`): per
+    frame, ``iterations`` times: render at the current estimate, crop the observation with the
+    same window, normalise both, predict the pose change, apply it
+    (:func:`sixdof.geometry.apply_pose_change`)."""
+
+    def __init__(self, model_dir, mesh_path, width_m: float, iterations: int = 3, device: str = "cpu", name: str | None = None):
+        from .training import load_model
+
+        self.net, self.meta = load_model(model_dir, device)
+        self.device, self.iterations = device, int(iterations)
+        self.name = name or f"deep:{model_dir}"
+        self.crops = _ModelCrops(_mesh_key(mesh_path), mesh_path, width_m, self.meta["margin"], self.meta["crop_px"])
+
+    def metadata(self) -> dict:
+        return {**super().metadata(), "model": self.meta["network"], "objects": self.meta["objects"],
+                "dt_m": self.meta["dt_m"], "dr_deg": self.meta["dr_deg"], "iterations": self.iterations}
+
+    def reset(self, frame, pose):
+        self.pose = np.array(pose, dtype=np.float64)
+
+    def inputs(self, frame: Frame, pose):
+        """The two network inputs at ``pose``: ``(rgb_a, depth_a, rgb_b, depth_b)`` as in a pair."""
+        from .synth import DEFAULT_LIGHT, relative_depth, shade
+
+        win, crop, alb, dep, _ = self.crops.render(pose, frame.intrinsics)
+        rgb_b, d_b = self.crops.observed(frame, win)
+        z = pose[2, 3]
+        return shade(alb, dep, crop, **DEFAULT_LIGHT), relative_depth(dep, z), rgb_b, relative_depth(d_b, z)
+
+    def track(self, frame):
+        import torch
+
+        from .geometry import apply_pose_change
+        from .synth import decode_labels
+        from .training import to_tensors
+
+        pose = self.pose
+        for _ in range(self.iterations):
+            a, da, b, db = self.inputs(frame, pose)
+            batch = {"rgb_a": a[None], "depth_a": da[None], "rgb_b": b[None], "depth_b": db[None],
+                     "label": np.zeros((1, 6), np.float32), "dropout": np.zeros(1, np.uint8)}
+            xa, xb, _ = to_tensors(batch, self.meta["mean"], self.meta["std"], self.device)
+            with torch.no_grad():
+                y = self.net(xa, xb).cpu().numpy()[0]
+            dt, rv = decode_labels(y, self.meta["dt_m"], np.deg2rad(self.meta["dr_deg"]))
+            pose = apply_pose_change(pose, dt, rv)
+        self.pose = pose
+        return pose.copy()
+
+
+class ICPTracker(Tracker):
+    """Point-to-plane ICP: the model's surface visible at the previous pose (rendered in the crop)
+    against the observed depth points inside the crop, near the object
+    (:func:`sixdof.calibration.icp_point_to_plane`); keeps the previous pose when too few points
+    match."""
+
+    name = "icp"
+
+    def __init__(self, mesh_path, width_m: float, crop_px: int = 64, margin: float = 0.1, max_dist_m: float = 0.02,
+                 n_iter: int = 10, min_points: int = 50):
+        self.crops = _ModelCrops(_mesh_key(mesh_path), mesh_path, width_m, margin, crop_px)
+        self.max_dist_m, self.n_iter, self.min_points = max_dist_m, n_iter, min_points
+        self.width_m = float(width_m)
+
+    def reset(self, frame, pose):
+        self.pose = np.array(pose, dtype=np.float64)
+
+    def track(self, frame):
+        from .calibration import CalibrationError, icp_point_to_plane
+        from .camera import depth_to_points
+        from .geometry import inverse, transform_points
+        from .synth import depth_normals
+
+        pose = self.pose
+        win, crop, _, dep, msk = self.crops.render(pose, frame.intrinsics)
+        if msk.sum() < self.min_points:
+            return pose.copy()
+        model_cam, pix = depth_to_points(dep, crop, rays=_pinhole_rays(crop))
+        nrm_cam = depth_normals(dep, crop)[pix[:, 0], pix[:, 1]]
+        T_cam_to_obj = inverse(pose)
+        model = transform_points(T_cam_to_obj, model_cam)
+        normals = nrm_cam @ T_cam_to_obj[:3, :3].T
+        _, d_obs = self.crops.observed(frame, win)
+        near = np.abs(d_obs - pose[2, 3]) < self.width_m
+        obs, _ = depth_to_points(np.where(near, d_obs, 0.0), crop, rays=_pinhole_rays(crop))
+        try:
+            T, _ = icp_point_to_plane(model, normals, [(np.eye(4), obs)], pose, max_dist_m=self.max_dist_m,
+                                      n_iter=self.n_iter, min_points=self.min_points)
+        except CalibrationError:
+            return pose.copy()
+        self.pose = T
+        return T.copy()
+
+
+def _pinhole_rays(crop: Intrinsics):
+    """Normalised (x, y) of every pixel centre of a pinhole crop."""
+    u, v = np.meshgrid(np.arange(crop.width, dtype=np.float64), np.arange(crop.height, dtype=np.float64))
+    return np.stack([(u - crop.cx) / crop.fx, (v - crop.cy) / crop.fy], axis=-1)
+
+
+def _mesh_key(mesh_path) -> str:
+    """The renderer key of a tracked mesh: ``track_<object folder>``."""
+    from pathlib import Path
+
+    return "track_" + (Path(mesh_path).parent.name or Path(mesh_path).stem)

@@ -164,3 +164,17 @@ def test_deep_tracker_sees_what_training_pairs_show(data_dir, tmp_path):
     out = run_protocol(tracker, fr, gt, np.ones(4, bool), "reset")
     assert np.isfinite(out["pose"]).all() and out["reset"].tolist() == [True, False, False, False]
     assert tracker.metadata()["iterations"] == 2 and tracker.metadata()["objects"] == ["lego"]
+
+
+def test_random_forest_tracker_follows_a_rendered_object(data_dir):
+    from sixdof.tracking import RandomForestTracker
+
+    mesh = data_dir / "objects/dog/model.ply"
+    gt = slow_motion(12)
+    fr = rendered_frames(mesh, gt, CAM)
+    tracker = RandomForestTracker(mesh, 0.187, n_train=1500, n_trees=20, threads=2)
+    out = run_protocol(tracker, fr, gt, np.ones(12, bool), "no_reset")
+    _, mm, deg = tracking_errors(out["pose"], gt, np.ones(12, bool), out["reset"])
+    static = run_protocol(StaticTracker(), fr, gt, np.ones(12, bool), "no_reset")
+    _, smm, sdeg = tracking_errors(static["pose"], gt, np.ones(12, bool), static["reset"])
+    assert np.median(mm) < 0.5 * np.median(smm), (mm, smm)

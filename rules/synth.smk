@@ -31,6 +31,7 @@ rule synthesize:
         spec=dataset_spec,
         n_pairs=config["synth"]["pairs_per_object"],
         chunk_pairs=config["synth"]["chunk_pairs"],
+        shard_chunks=config["synth"]["shard_chunks"],
         seed=lambda wc: object_seed(f"synth:{wc.dataset}"),
     log:
         "logs/synth/{dataset}.log",

@@ -191,6 +191,7 @@ properties:
       margin: {type: number, minimum: 0, default: 0.1, description: "Crop side = object width x (1 + margin)."}
       radius_m: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2, default: [0.4, 1.5], description: Range of camera distances on the sphere around the object (m).}
       chunk_pairs: {type: integer, minimum: 1, maximum: 250, default: 64, description: Pairs per zarr chunk, rendered as one tile atlas.}
+      shard_chunks: {type: integer, minimum: 1, default: 4, description: Chunks per zarr shard file; one worker job fills one shard.}
       threads: {type: integer, minimum: 1, default: 2, description: Worker processes of one synthesis job.}
       backgrounds:
         type: string

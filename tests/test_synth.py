@@ -152,11 +152,11 @@ def test_channel_statistics_are_over_pixels(rng):
     assert abs(per_image - std[7]) > 1e-4
 
 
-def test_pairs_store_is_independent_of_process_count(tmp_path, data_dir):
+def test_pairs_store_is_independent_of_process_and_shard_count(tmp_path, data_dir):
     spec = PairSpec(crop_px=24)
     mesh = data_dir / "objects/lego/model.ply"
-    a = synthesize(tmp_path / "one.zarr", "lego", mesh, 0.12, 40, spec, seed=3, processes=1, chunk_pairs=16)
-    b = synthesize(tmp_path / "two.zarr", "lego", mesh, 0.12, 40, spec, seed=3, processes=2, chunk_pairs=16)
+    a = synthesize(tmp_path / "one.zarr", "lego", mesh, 0.12, 40, spec, seed=3, processes=1, chunk_pairs=16, shard_chunks=1)
+    b = synthesize(tmp_path / "two.zarr", "lego", mesh, 0.12, 40, spec, seed=3, processes=2, chunk_pairs=16, shard_chunks=2)
     ga, gb = open_pairs(tmp_path / "one.zarr"), open_pairs(tmp_path / "two.zarr")
     for name in ("rgb_a", "depth_b", "label", "dropout"):
         assert np.array_equal(ga[name][:], gb[name][:])

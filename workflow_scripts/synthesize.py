@@ -12,5 +12,6 @@ if __name__ == "__main__":
         width_m = json.loads(open(i.info).read())["width_m"]
         attrs = synthesize(snakemake.output[0], obj, i.mesh, width_m, p.n_pairs, PairSpec(**p.spec), p.seed,
                            backgrounds_path=i.backgrounds, processes=snakemake.threads, chunk_pairs=p.chunk_pairs,
-                           progress=lambda done, total: log.info("chunk %d/%d", done, total) if done % 10 == 0 or done == total else None)
+                           shard_chunks=p.shard_chunks,
+                           progress=lambda done, total: log.info("shard %d/%d", done, total) if done % 10 == 0 or done == total else None)
         log.info("%d pairs of %s; channel mean %s, std %s", attrs["n_pairs"], obj, attrs["mean"], attrs["std"])

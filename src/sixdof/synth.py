@@ -480,26 +480,36 @@ def _worker_init(object_id, mesh_path, width_m, spec_dict, backgrounds_path, see
                    seed=seed)
 
 
-def _worker_chunk(args):
+def _worker_shard(args):
+    """Fill one shard: its chunks in order, chunk k drawing from ``default_rng([seed, k])``, then
+    one write of the whole shard (a shard file has one writer)."""
     import zarr
 
-    store, k, n = args
+    store, first_chunk, n_chunks, n_pairs = args
     w = _WORKER
-    rng = np.random.default_rng([w["seed"], k])   # the chunk's own stream: any worker count, same data
-    chunk = make_pairs(w["renderer"], w["key"], w["width_m"], w["spec"], rng, n, w["backgrounds"], w["hands"])
     g = zarr.open_group(store, mode="r+")
     P = g["label"].chunks[0]
-    for name, a in chunk.items():
-        g[name][k * P:k * P + n] = a
-    return k, channel_sums(chunk)
+    parts, sums = [], {}
+    for k in range(first_chunk, first_chunk + n_chunks):
+        n = min(P, n_pairs - k * P)
+        rng = np.random.default_rng([w["seed"], k])   # the chunk's own stream: any worker count, same data
+        parts.append(make_pairs(w["renderer"], w["key"], w["width_m"], w["spec"], rng, n, w["backgrounds"], w["hands"]))
+        sums[k] = channel_sums(parts[-1])
+    lo = first_chunk * P
+    for name in parts[0]:
+        block = np.concatenate([p[name] for p in parts])
+        g[name][lo:lo + len(block)] = block
+    return sums
 
 
 def synthesize(out_zarr, object_id: str, mesh_path, width_m: float, n_pairs: int, spec: PairSpec, seed: int,
-               backgrounds_path=None, processes: int = 1, chunk_pairs: int = 64, progress=None) -> dict:
+               backgrounds_path=None, processes: int = 1, chunk_pairs: int = 64, shard_chunks: int = 4,
+               progress=None) -> dict:
     """Write ``n_pairs`` pairs of one object to a new zarr store (atomically: a temporary folder
-    renamed at the end). ``processes`` workers (spawned, one renderer each) fill whole chunks of
-    ``chunk_pairs`` pairs; chunk k draws from ``default_rng([seed, k])``, so the data do not depend
-    on the number of processes. Callers' main modules must be import-safe (spawn re-imports them:
+    renamed at the end). Chunks of ``chunk_pairs`` pairs (one tile atlas each) are grouped
+    ``shard_chunks`` to a shard file (zarr v3 sharding); ``processes`` workers (spawned, one
+    renderer each) fill whole shards; chunk k draws from ``default_rng([seed, k])``, so the data
+    do not depend on the number of processes. Callers' main modules must be import-safe (spawn re-imports them:
     guard scripts with ``if __name__ == "__main__"``). Returns the store's attributes."""
     import zarr
 
@@ -512,19 +522,20 @@ def synthesize(out_zarr, object_id: str, mesh_path, width_m: float, n_pairs: int
         comp = zarr.codecs.BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
         for name, (dt, code) in _ARRAYS.items():
             shp = _shape(code, S)
-            g.create_array(name, shape=(n_pairs,) + shp, chunks=(chunk_pairs,) + shp, dtype=dt, compressors=comp, fill_value=0)
-        jobs = [(str(tmp), k, min(chunk_pairs, n_pairs - k * chunk_pairs)) for k in range(n_chunks)]
+            g.create_array(name, shape=(n_pairs,) + shp, chunks=(chunk_pairs,) + shp, shards=(chunk_pairs * shard_chunks,) + shp,
+                           dtype=dt, compressors=comp, fill_value=0)
+        jobs = [(str(tmp), k, min(shard_chunks, n_chunks - k), n_pairs) for k in range(0, n_chunks, shard_chunks)]
         init = (object_id, str(mesh_path), float(width_m), spec.to_dict(), str(backgrounds_path) if backgrounds_path else None, seed)
         sums = {}
         # workers are always separate processes (even one): each holds its own renderer, set up
         # for small crops, whatever the calling process has already drawn
         pool = mp.get_context("spawn").Pool(max(1, processes), initializer=_worker_init, initargs=init)
-        results = pool.imap_unordered(_worker_chunk, jobs)
+        results = pool.imap_unordered(_worker_shard, jobs)
         try:
-            for done, (k, s) in enumerate(results, 1):
-                sums[k] = s
+            for done, shard_sums in enumerate(results, 1):
+                sums.update(shard_sums)
                 if progress:
-                    progress(done, n_chunks)
+                    progress(done, len(jobs))
         finally:
             pool.close()
             pool.join()

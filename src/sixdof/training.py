@@ -73,7 +73,8 @@ class PairData:
             is_val = np.zeros(n, bool)
             is_val[r.choice(n, max(1, int(round(val_fraction * n))) if n > 1 else 0, replace=False)] = True
             self.val.append(is_val)
-        self.chunk = [g["label"].chunks[0] for g in self.groups]
+        # read block: a whole shard file (or chunk, for unsharded stores)
+        self.chunk = [(g["label"].shards or g["label"].chunks)[0] for g in self.groups]
 
     @property
     def n_train(self) -> int:

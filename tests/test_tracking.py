@@ -178,3 +178,28 @@ def test_random_forest_tracker_follows_a_rendered_object(data_dir):
     static = run_protocol(StaticTracker(), fr, gt, np.ones(12, bool), "no_reset")
     _, smm, sdeg = tracking_errors(static["pose"], gt, np.ones(12, bool), static["reset"])
     assert np.median(mm) < 0.5 * np.median(smm), (mm, smm)
+
+
+def test_prediction_files_round_trip_and_export(tmp_path):
+    from sixdof.exchange import read_pose_csv, write_pose_csv
+    from sixdof.tracking import read_predictions, write_predictions
+
+    gt = moving_gt(20)
+    valid = np.ones(20, bool)
+    valid[:2] = False
+    out = run_protocol(StaticTracker(), frames(20), gt, valid, "reset")
+    write_predictions(tmp_path / "p.parquet", out, np.arange(20) / 30.0, StaticTracker().metadata())
+    back, meta = read_predictions(tmp_path / "p.parquet")
+    assert meta["name"] == "static" and np.array_equal(back["reset"], out["reset"])
+    assert np.array_equal(np.isnan(back["pose"]), np.isnan(out["pose"]))
+    assert np.allclose(back["pose"][2:], out["pose"][2:]) and np.array_equal(back["time_s"], out["time_s"])
+    write_pose_csv(tmp_path / "prediction_pose.csv", back["pose"])     # the release's format
+    assert np.allclose(read_pose_csv(tmp_path / "prediction_pose.csv")[2:], out["pose"][2:])
+    (tmp_path / "bad.parquet").write_bytes(b"PAR1 no")
+    with pytest.raises(ValueError, match="bad.parquet"):
+        read_predictions(tmp_path / "bad.parquet")
+    import pandas as pd
+
+    pd.DataFrame({"frame": [0]}).to_parquet(tmp_path / "other.parquet")
+    with pytest.raises(ValueError, match="other.parquet: not a prediction file"):
+        read_predictions(tmp_path / "other.parquet")

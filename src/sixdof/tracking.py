@@ -393,3 +393,50 @@ class RandomForestTracker(Tracker):
             pose = apply_pose_change(pose, dt, rv)
         self.pose = pose
         return pose.copy()
+
+
+# ------------------------------------------------------------------------ prediction files
+def write_predictions(path, result: dict, timestamps_s, metadata: dict) -> None:
+    """One sequence's predictions (:func:`run_protocol` result) as a parquet table in the layout
+    of the ground-truth tables (:func:`sixdof.ground_truth.poses_table`: ``frame``, ``t_kinect_s``,
+    ``valid`` = a prediction exists, ``T00..T33``) plus ``reset``, ``failure``, ``time_s``; the
+    tracker's ``metadata`` goes in the file's key-value metadata. Written atomically."""
+    import json
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from . import atomic
+    from .ground_truth import poses_table
+
+    pose = np.asarray(result["pose"], dtype=np.float64)
+    df = poses_table(timestamps_s, pose, np.isfinite(pose[:, 0, 0]))
+    for k in ("reset", "failure", "time_s"):
+        df[k] = np.asarray(result[k])
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}), b"sixdof_tracker": json.dumps(metadata).encode()})
+    with atomic.atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
+
+
+def read_predictions(path):
+    """``(result dict as from run_protocol, metadata)`` of a prediction file; ``ValueError`` naming
+    the file when it is not one."""
+    import json
+
+    import pyarrow.parquet as pq
+
+    from .ground_truth import read_poses
+
+    try:
+        table = pq.read_table(path)
+    except Exception as exc:  # pyarrow raises several types for a missing or broken file
+        raise ValueError(f"{path}: not a readable prediction file ({type(exc).__name__}: {exc})") from None
+    missing = [c for c in ("reset", "failure", "time_s") if c not in table.column_names]
+    if missing:
+        raise ValueError(f"{path}: not a prediction file (missing columns {missing})")
+    _, _, pose, _ = read_poses(path)
+    df = table.to_pandas()
+    meta = json.loads((table.schema.metadata or {}).get(b"sixdof_tracker", b"{}"))
+    return {"pose": pose, "reset": df["reset"].to_numpy(bool), "failure": df["failure"].to_numpy(bool),
+            "time_s": df["time_s"].to_numpy(np.float64)}, meta

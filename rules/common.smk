@@ -1,11 +1,10 @@
 # Config validation, the objects sheet and input functions shared by every stage.
-import hashlib
 import json
 
 from snakemake.utils import validate
 
 from sixdof.objects import read_objects_sheet, select_objects
-from sixdof.packaging import config_hash
+from sixdof.hashing import config_hash, derive_seed
 from sixdof.render import select_platform
 
 # probe the headless OpenGL platform once; jobs inherit PYOPENGL_PLATFORM
@@ -35,8 +34,7 @@ def object_mesh(wildcards):
 
 def object_seed(name):
     """A stable per-name seed derived from the master seed (independent of job order)."""
-    digest = hashlib.sha256(f"{config['seed']}:{name}".encode()).hexdigest()
-    return int(digest[:8], 16)
+    return derive_seed(config["seed"], name)
 
 
 # ------------------------------------------------------------------------ capture sessions
@@ -92,8 +90,7 @@ RELEASE_SEQUENCES = (release_sequences(config["exchange"]["release_dir"], SEQUEN
 
 
 # ------------------------------------------------------------------ training pairs and models
-from sixdof.geometry import mm_to_m
-from sixdof.training import datasets_of, model_plan, parse_dataset_name
+from sixdof.training import dataset_spec, datasets_of, model_plan, parse_dataset_name
 
 MODEL_PLAN = model_plan(config["models"], config["synth"], config["train"], BENCHMARK_OBJECTS, OTHER_OBJECTS)
 DATASETS = datasets_of(MODEL_PLAN)
@@ -118,11 +115,9 @@ def dataset_info(wildcards):
     return f"results/objects/{parse_dataset_name(wildcards.dataset)['object']}/model_info.json"
 
 
-def dataset_spec(wildcards):
-    """The PairSpec fields of one dataset (its name fixes the sampler, Dt and Dr)."""
-    d, s = parse_dataset_name(wildcards.dataset), config["synth"]
-    return {"crop_px": s["crop_px"], "dt_m": mm_to_m(d["dt_mm"]), "dr_deg": float(d["dr_deg"]), "sampler": d["sampler"],
-            "margin": s["margin"], "radius_m": list(s["radius_m"]), "augment": dict(s["augment"])}
+def pair_spec(wildcards):
+    """The PairSpec fields of one dataset (sixdof.training.dataset_spec)."""
+    return dataset_spec(wildcards.dataset, config["synth"])
 
 
 def model_stores(wildcards):

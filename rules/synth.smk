@@ -28,7 +28,7 @@ rule synthesize:
     output:
         directory("results/synth/{dataset}.zarr"),
     params:
-        spec=dataset_spec,
+        spec=pair_spec,
         n_pairs=config["synth"]["pairs_per_object"],
         chunk_pairs=config["synth"]["chunk_pairs"],
         shard_chunks=config["synth"]["shard_chunks"],

@@ -11,6 +11,15 @@ ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
 
 
+def simulator_config(color_size, pivot_s: float) -> dict:
+    """The ``simulate`` config section of the short sessions the unit tests simulate."""
+    return {"color_size": list(color_size), "fps": 30, "vicon_rate_hz": 100, "markers_per_object": 7,
+            "marker_diameter_mm": 3,
+            "durations_s": {"stability": 0.3, "occlusion": 0.3, "interaction": 0.6, "objcal": 0.1,
+                            "depth_target": 0.1, "checkerboard": 0.5, "pivot": pivot_s},
+            "depth_target_distances_m": [0.7, 1.4]}
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

@@ -6,16 +6,14 @@ import shutil
 import numpy as np
 import pytest
 
+from conftest import simulator_config
 from sixdof import capture, meshes, simulate
 from sixdof.calibration import CalibrationError
 from sixdof.geometry import inverse
 from sixdof.ground_truth import ground_truth, read_poses
 from sixdof.metrics import pose_errors
 
-CFG = {"color_size": [640, 360], "fps": 30, "vicon_rate_hz": 100, "markers_per_object": 7, "marker_diameter_mm": 3,
-       "durations_s": {"stability": 0.3, "occlusion": 0.3, "interaction": 0.6, "objcal": 0.1,
-                       "depth_target": 0.1, "checkerboard": 0.5, "pivot": 4.0},
-       "depth_target_distances_m": [0.7, 1.4]}
+CFG = simulator_config((640, 360), pivot_s=4.0)
 
 
 @pytest.fixture(scope="module")

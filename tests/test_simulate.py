@@ -6,14 +6,12 @@ import shutil
 import numpy as np
 import pytest
 
+from conftest import simulator_config
 from sixdof import geometry as g
 from sixdof import kinect, meshes, simulate, vicon
 from sixdof.camera import Intrinsics
 
-CFG = {"color_size": [320, 180], "fps": 30, "vicon_rate_hz": 100, "markers_per_object": 7, "marker_diameter_mm": 3,
-       "durations_s": {"stability": 0.3, "occlusion": 0.3, "interaction": 0.6, "objcal": 0.1,
-                       "depth_target": 0.1, "checkerboard": 0.5, "pivot": 2.0},
-       "depth_target_distances_m": [0.7, 1.4]}
+CFG = simulator_config((320, 180), pivot_s=2.0)
 
 
 @pytest.fixture(scope="module")

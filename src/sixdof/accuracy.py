@@ -95,14 +95,20 @@ def marker_patch_errors(markers_npz, truth_frames_npz, correction: dict) -> dict
 
     m = np.load(markers_npz)
     tp = np.load(truth_frames_npz)["marker_patches"]
-    index = {(int(f), int(v), int(u)): k for k, (f, v, u) in enumerate(zip(m["frame"], m["v"], m["u"]))}
-    hits = [(index.get((int(f), int(v), int(u))), c, rw) for f, _, v, u, c, rw in tp if c > 0]
-    hits = [(k, c, rw) for k, c, rw in hits if k is not None]
-    out = {"n_truth_pixels": int((tp[:, 4] > 0).sum()), "n_in_windows": len(hits)}
-    if not hits:
+    def key(f, v, u):  # one integer per (frame, row, column); rows and columns < 2^16
+        return (np.asarray(f, np.int64) << 32) | (np.asarray(v, np.int64) << 16) | np.asarray(u, np.int64)
+
+    mine = key(m["frame"], m["v"], m["u"])
+    order = np.argsort(mine, kind="stable")
+    t = tp[tp[:, 4] > 0]
+    want = key(t[:, 0], t[:, 2], t[:, 3])
+    pos = np.clip(np.searchsorted(mine[order], want), 0, max(0, len(mine) - 1))
+    found = mine[order][pos] == want if len(mine) else np.zeros(len(want), bool)
+    out = {"n_truth_pixels": int((tp[:, 4] > 0).sum()), "n_in_windows": int(found.sum())}
+    if not found.any():
         return out
-    k = np.array([h[0] for h in hits])
-    clean = apply_depth_correction(mm_to_m([h[1] for h in hits]), correction)
+    k = order[pos[found]]
+    clean = apply_depth_correction(mm_to_m(t[found, 4]), correction)
     on = m["on_object"][k]
     for name in ("before", "ours", "telea"):
         x = m[f"{name}_m"][k]

@@ -264,13 +264,10 @@ def object_points(rec, chain, subject, i, calib, correction, diameter_m, marker_
         return None, None
     d = apply_depth_correction(depth_mm_to_m(rec.depth_mm(i)), correction)
     # blank the retro-reflective marker patches: the markers' positions come from the Vicon
-    t_v = rec.times_s["depth"][i] + chain.delta
-    k = int(np.argmin(np.abs(chain.log.times_s - t_v)))
-    T_kntm = chain.log.segment("Kinect")[k]
-    mk = [m[k] for m in chain.log.subject_markers(subject).values() if np.isfinite(m[k, 0])]
-    if mk and np.isfinite(T_kntm[0, 0]):
-        T_vcn_to_dpt = inverse(calib.T_depth_to_color) @ chain.T_kntm_to_knt @ inverse(T_kntm)
-        uv, _ = project(transform_points(T_vcn_to_dpt, np.stack(mk)), calib.depth)
+    mk = chain.markers_in_knt(subject, rec.times_s["depth"][i:i + 1])[0]
+    mk = mk[np.isfinite(mk).all(axis=1)]
+    if len(mk):
+        uv, _ = project(transform_points(inverse(calib.T_depth_to_color), mk), calib.depth)
         w = marker_window_px
         for u, v in uv[np.isfinite(uv).all(axis=1)]:
             u0, v0 = max(0, int(u) - w), max(0, int(v) - w)

@@ -8,7 +8,6 @@ the marker report, the corrected pixels of every frame (before, after, and with 
 """
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
@@ -120,10 +119,6 @@ def dataset_index(stores, out_csv) -> pd.DataFrame:
     df = pd.DataFrame(rows)
     atomic.write_text(out_csv, df.to_csv(index=False))
     return df
-
-
-def config_hash(cfg: dict) -> str:
-    return hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 def _marker_sheet(path, before, after, mask, pad: int = 25):

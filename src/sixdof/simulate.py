@@ -20,7 +20,6 @@ Sessions (names are the folder names):
 """
 from __future__ import annotations
 
-import hashlib
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +32,7 @@ from . import atomic, kinect, scene, vicon
 from .camera import Intrinsics, PinholeToDistorted, depth_m_to_mm, project
 from .geometry import (compose, fit_rigid, inverse, look_at, m_to_mm, make_pose, mm_to_m, pose_from_rotvec,
                        transform_points)
+from .hashing import derive_seed
 from .images import colourise_depth, write_png
 from .scenarios import parse_sequence
 
@@ -63,9 +63,6 @@ BOARD = {"cols": 9, "rows": 6, "square_m": 0.03, "margin_m": 0.03}
 PROBE_LENGTH_M = 0.15          # tip to marker centre
 PROBE_MARKER_DIAMETER_M = 0.01
 
-
-def _seed(*parts) -> int:
-    return int(hashlib.sha256(":".join(map(str, parts)).encode()).hexdigest()[:8], 16)
 
 
 def session_names(objects, sequences, n_pivot: int = 4) -> list[str]:
@@ -124,7 +121,7 @@ class Rig:
 
 
 def make_rig(seed: int, color_size=(960, 540), sensor: dict | None = None) -> Rig:
-    rng = np.random.default_rng(_seed(seed, "rig"))
+    rng = np.random.default_rng(derive_seed(seed, "rig"))
     color = COLOR_FULL.resized(*color_size)
     T_d2c = pose_from_rotvec(np.deg2rad(rng.normal(0, 0.3, 3)), [0.0521 + rng.normal(0, 0.001), rng.normal(0, 0.001), rng.normal(0, 0.001)])
     calib = kinect.FactoryCalibration(color, DEPTH, T_d2c)
@@ -165,7 +162,7 @@ class ObjectBody:
 
 
 def make_object_body(object_id: str, mesh, seed: int, n_markers: int = 7, marker_diameter_m: float = 0.003) -> ObjectBody:
-    rng = np.random.default_rng(_seed(seed, "markers", object_id))
+    rng = np.random.default_rng(derive_seed(seed, "markers", object_id))
     centres, _, _ = scene.marker_layout(mesh, n_markers, rng, marker_diameter_m / 2)
     R = Rotation.random(rng=rng).as_matrix()  # the subject's axes: the world's when it was created
     c = centres.mean(axis=0)
@@ -596,7 +593,7 @@ def simulate_session(name: str, raw_dir, truth_dir, contact_sheet, seed: int, cf
 
     spec = parse_session(name)
     rig = make_rig(seed, tuple(cfg["color_size"]), cfg.get("sensor"))
-    rng = np.random.default_rng(_seed(seed, "session", name))
+    rng = np.random.default_rng(derive_seed(seed, "session", name))
     body = None
     if "object" in spec:
         body = make_object_body(spec["object"], meshes_by_id[spec["object"]], seed,

@@ -20,7 +20,6 @@ tile (:func:`shade`); several processes share a dataset, each writing whole chun
 """
 from __future__ import annotations
 
-import json
 import multiprocessing as mp
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -32,6 +31,7 @@ from scipy.spatial.transform import Rotation
 from . import atomic
 from .camera import Intrinsics, object_crop_window
 from .geometry import apply_pose_change, inverse, look_at, make_pose
+from .render import Light
 
 FORMAT = "sixdof-pairs"
 FORMAT_VERSION = 1
@@ -40,7 +40,8 @@ CHANNELS = ("a_r", "a_g", "a_b", "a_depth", "b_r", "b_g", "b_b", "b_depth")
 SAMPLERS = ("paper", "release", "uniform2017")
 # the synthetic camera of the release (REFERENCE.md): 640 x 480, f = 525
 SYNTH_CAMERA = Intrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
-DEFAULT_LIGHT = {"direction_cam": (0.0, 0.3, 1.0), "intensity": 3.0, "ambient": 0.35}
+# image A's light: the renderer's default light (sixdof.render.Light), for shade()
+DEFAULT_LIGHT = asdict(Light())
 
 
 @dataclass
@@ -380,14 +381,13 @@ def make_pairs(renderer, key: str, width_m: float, spec: PairSpec, rng, n: int, 
     dt, rv = sample_pose_changes(rng, n, spec.dt_m, spec.dr_rad, spec.sampler)
     T_b = apply_pose_change(T_a, dt, rv)
     crops = crop_windows(T_a, width_m, spec.margin, camera, spec.crop_px)
-    alb_a, dep_a, msk_a = renderer.render_tiles(key, T_a, crops)
+    alb_a, dep_a, _ = renderer.render_tiles(key, T_a, crops)
     alb_b, dep_b, msk_b = renderer.render_tiles(key, T_b, crops)
     S = spec.crop_px
     out = {"rgb_a": np.zeros((n, S, S, 3), np.uint8), "depth_a": np.zeros((n, S, S), np.float16),
            "rgb_b": np.zeros((n, S, S, 3), np.uint8), "depth_b": np.zeros((n, S, S), np.float16),
            "label": encode_labels(dt, rv, spec.dt_m, spec.dr_rad), "delta": np.concatenate([dt, rv], 1).astype(np.float32),
            "dropout": np.zeros(n, np.uint8), "T_a": T_a.astype(np.float32)}
-    kinect_fx = DEPTH.fx  # the depth sensor's focal length: its angular resolution
     z_c = T_a[:, 2, 3]
     out["rgb_a"] = shade(alb_a, dep_a, crops, **DEFAULT_LIGHT)
     out["depth_a"] = relative_depth(dep_a, z_c[:, None, None]).astype(np.float16)
@@ -395,7 +395,7 @@ def make_pairs(renderer, key: str, width_m: float, spec: PairSpec, rng, n: int, 
     rel_b = relative_depth(dep_b, z_c[:, None, None])
     for i in range(n):
         rgb, d_b, drop = augment_observed(rng, rgb_b[i], rel_b[i], msk_b[i], crops[i], spec.augment, backgrounds, hands,
-                                          kinect_fx)
+                                          DEPTH.fx)  # the depth sensor's angular resolution
         out["rgb_b"][i], out["depth_b"][i], out["dropout"][i] = rgb, d_b, drop
     return out
 
@@ -406,7 +406,6 @@ def make_pairs_naive(renderer, key: str, width_m: float, spec: PairSpec, rng, n:
     is one full-frame lit render (:meth:`sixdof.render.Renderer.render`) cropped afterwards."""
     from .camera import crop_image
     from .kinect import DEPTH
-    from .render import Light
 
     T_a = sphere_poses(rng, n, spec.radius_m)
     dt, rv = sample_pose_changes(rng, n, spec.dt_m, spec.dr_rad, spec.sampler)
@@ -572,11 +571,6 @@ def open_pairs(path):
     return g
 
 
-def union_stats(stores) -> tuple[np.ndarray, np.ndarray]:
-    """Exact channel mean and std over the union of several pair stores (from their sums)."""
-    return stats_from_sums(sum(np.asarray(dict(open_pairs(s).attrs)["channel_sums"]) for s in stores))
-
-
 # ------------------------------------------------------------------------------ backgrounds
 def extract_backgrounds(raw_session_dir, out_npz, max_frames: int = 64, size=(320, 180)) -> dict:
     """Aligned RGB-D backgrounds from a recording of the empty rig: each colour frame with the
@@ -606,6 +600,8 @@ def extract_backgrounds(raw_session_dir, out_npz, max_frames: int = 64, size=(32
 def backgrounds_from_folder(folder, out_npz, size=(320, 180)) -> dict:
     """Backgrounds from any folder of RGB-D frames: ``<name>.png`` colour with ``<name>d.png``
     16-bit depth in mm beside it (the release layout), already aligned."""
+    from .camera import depth_mm_to_m
+
     folder = Path(folder)
     pairs = sorted(p for p in folder.glob("*.png") if not p.stem.endswith("d") and (folder / f"{p.stem}d.png").is_file())
     if not pairs:
@@ -617,15 +613,8 @@ def backgrounds_from_folder(folder, out_npz, size=(320, 180)) -> dict:
         if rgb is None or d is None or d.dtype != np.uint16:
             raise ValueError(f"{p}: unreadable colour, or its depth is not 16-bit")
         rgbs.append(cv2.resize(rgb[..., ::-1], size, interpolation=cv2.INTER_AREA))
-        depths.append(cv2.resize(d.astype(np.float32) / 1000.0, size, interpolation=cv2.INTER_NEAREST))
+        depths.append(cv2.resize(depth_mm_to_m(d), size, interpolation=cv2.INTER_NEAREST))
     with atomic.atomic_path(out_npz) as tmp:
         with open(tmp, "wb") as fh:
             np.savez_compressed(fh, rgb=np.stack(rgbs), depth_m=np.stack(depths))
     return {"frames": len(pairs), "size": list(size)}
-
-
-def write_stats_json(path, stores) -> dict:
-    mean, std = union_stats(stores)
-    out = {"channels": list(CHANNELS), "mean": mean.tolist(), "std": std.tolist(), "stores": [str(s) for s in stores]}
-    atomic.write_text(path, json.dumps(out, indent=2))
-    return out

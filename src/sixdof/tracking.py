@@ -283,14 +283,14 @@ class ICPTracker(Tracker):
         win, crop, _, dep, msk = self.crops.render(pose, frame.intrinsics)
         if msk.sum() < self.min_points:
             return pose.copy()
-        model_cam, pix = depth_to_points(dep, crop, rays=_pinhole_rays(crop))
+        model_cam, pix = depth_to_points(dep, crop)
         nrm_cam = depth_normals(dep, crop)[pix[:, 0], pix[:, 1]]
         T_cam_to_obj = inverse(pose)
         model = transform_points(T_cam_to_obj, model_cam)
         normals = nrm_cam @ T_cam_to_obj[:3, :3].T
         _, d_obs = self.crops.observed(frame, win)
         near = np.abs(d_obs - pose[2, 3]) < self.width_m
-        obs, _ = depth_to_points(np.where(near, d_obs, 0.0), crop, rays=_pinhole_rays(crop))
+        obs, _ = depth_to_points(np.where(near, d_obs, 0.0), crop)
         try:
             T, _ = icp_point_to_plane(model, normals, [(np.eye(4), obs)], pose, max_dist_m=self.max_dist_m,
                                       n_iter=self.n_iter, min_points=self.min_points)
@@ -298,12 +298,6 @@ class ICPTracker(Tracker):
             return pose.copy()
         self.pose = T
         return T.copy()
-
-
-def _pinhole_rays(crop: Intrinsics):
-    """Normalised (x, y) of every pixel centre of a pinhole crop."""
-    u, v = np.meshgrid(np.arange(crop.width, dtype=np.float64), np.arange(crop.height, dtype=np.float64))
-    return np.stack([(u - crop.cx) / crop.fx, (v - crop.cy) / crop.fy], axis=-1)
 
 
 def _mesh_key(mesh_path) -> str:

@@ -18,7 +18,6 @@ margin, the objects it has seen, the training summary); see :func:`save_model`, 
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import queue
 import threading
@@ -29,6 +28,7 @@ import numpy as np
 import torch
 
 from . import atomic
+from .hashing import config_hash
 from .networks import build
 from .synth import CHANNELS, FAR_M, open_pairs, stats_from_sums
 
@@ -223,10 +223,6 @@ def _evaluate(net, data, mean, std, device, batch_size):
     return total / max(1, n)
 
 
-def _hash(obj) -> str:
-    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
-
-
 def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 64, lr: float = 1e-3,
                 weight_decay: float = 1e-6, val_fraction: float = 0.1, seed: int = 0, max_pairs_per_epoch=None,
                 checkpoint_dir=None, device: str = "auto", curve_png=None, log=None, stop_after_epoch=None) -> dict:
@@ -248,7 +244,7 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
     ckpt = Path(checkpoint_dir) / "checkpoint.pt" if checkpoint_dir else None
     if ckpt is not None and ckpt.is_file():
         state = torch.load(ckpt, map_location=dev, weights_only=True)  # tensors and plain data only
-        if state.get("config_hash") == _hash(config):
+        if state.get("config_hash") == config_hash(config):
             net.load_state_dict(state["model"])
             opt.load_state_dict(state["optimizer"])
             torch.set_rng_state(state["torch_rng"])
@@ -286,7 +282,7 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
         if ckpt is not None:
             ckpt.parent.mkdir(parents=True, exist_ok=True)
             with atomic.atomic_path(ckpt) as tmp:
-                torch.save({"config_hash": _hash(config), "epoch": epoch, "model": net.state_dict(),
+                torch.save({"config_hash": config_hash(config), "epoch": epoch, "model": net.state_dict(),
                             "optimizer": opt.state_dict(), "torch_rng": torch.get_rng_state(),
                             "history": json.dumps(history), "best_val_loss": best["val_loss"],
                             "best_epoch": best["epoch"], "best_model": best["state"]}, tmp)
@@ -337,6 +333,16 @@ def parse_dataset_name(name: str) -> dict:
         return {"object": obj, "sampler": sampler, "dt_mm": int(dt[2:]), "dr_deg": int(dr[2:])}
     except ValueError:
         raise ValueError(f"{name!r} is not a dataset name <object>-<sampler>-dt<mm>-dr<deg>") from None
+
+
+def dataset_spec(name: str, synth_cfg: dict) -> dict:
+    """The :class:`sixdof.synth.PairSpec` fields of one pair store: its name fixes the sampler,
+    Dt (mm in the name, metres here) and Dr; the ``synth`` config section the rest."""
+    from .geometry import mm_to_m
+
+    d, s = parse_dataset_name(name), synth_cfg
+    return {"crop_px": s["crop_px"], "dt_m": mm_to_m(d["dt_mm"]), "dr_deg": float(d["dr_deg"]), "sampler": d["sampler"],
+            "margin": s["margin"], "radius_m": list(s["radius_m"]), "augment": dict(s["augment"])}
 
 
 def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: list, others: list) -> dict:

@@ -8,6 +8,9 @@ min_version("9.0")
 configfile: "config.yaml"
 
 
+report: "docs/report/workflow.rst"
+
+
 include: "rules/common.smk"
 include: "rules/objects.smk"
 include: "rules/simulate.smk"
@@ -18,6 +21,7 @@ include: "rules/exchange.smk"
 include: "rules/accuracy.smk"
 include: "rules/synth.smk"
 include: "rules/train.smk"
+include: "rules/evaluate.smk"
 
 
 rule all:
@@ -32,3 +36,4 @@ rule all:
         rules.markers.input,
         rules.synth.input,
         rules.train.input,
+        rules.evaluate.input,

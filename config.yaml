@@ -35,4 +35,5 @@ train:
   max_pairs_per_epoch: 2000
   threads: 1
 models:
-  sweep: {objects: [dragon], dt_mm: [10, 30, 50], dr_deg: [15, 25, 35]}
+  # Table 2 on one object, Dt and Dr one at a time (the paper: 11 objects, Dt 10-50 mm, Dr 15-35 degrees)
+  sweep: {objects: [dragon], dt_mm: [10, 30], dr_deg: [15, 25]}

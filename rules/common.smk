@@ -13,7 +13,9 @@ select_platform()
 
 validate(config, "../schemas/config.schema.yaml")
 
-CONFIG_HASH = config_hash(config)
+# provenance of the packaged sequences: only the sections they depend on (a new tracker or model
+# setting must not repackage the data)
+CAPTURE_HASH = config_hash({k: config[k] for k in ("seed", "capture", "simulate", "calibration", "package")})
 OBJECTS = read_objects_sheet(config["objects_sheet"])
 validate(OBJECTS, "../schemas/objects.schema.yaml")
 
@@ -124,3 +126,50 @@ def model_stores(wildcards):
     if wildcards.model not in MODEL_PLAN:
         raise ValueError(f"unknown model {wildcards.model!r}; the plan has {sorted(MODEL_PLAN)}")
     return [f"results/synth/{d}.zarr" for d in MODEL_PLAN[wildcards.model]["datasets"]]
+
+
+# ------------------------------------------------------------------------------ evaluation
+from sixdof.tracking import tracker_plan
+
+TRACKERS = tracker_plan(config["evaluate"], MODEL_PLAN, BENCHMARK_OBJECTS)
+RUN_TRACKERS = [t for t, e in TRACKERS.items() if e["kind"] != "external"]
+EXTERNAL_TRACKERS = [t for t, e in TRACKERS.items() if e["kind"] == "external"]
+TABLE3_TRACKERS = [t for t, e in TRACKERS.items() if e["table"] in ("table3", "sanity")]
+TABLE2_TRACKERS = [t for t, e in TRACKERS.items() if e["table"] == "table2"]
+
+
+def _one_of(names):
+    """A wildcard regex matching exactly these names (and nothing when there are none)."""
+    return "|".join(names) if names else "(?!x)x"
+
+
+wildcard_constraints:
+    tracker=r"[a-z][a-z0-9_]{0,63}",
+
+
+def tracker_model(wildcards):
+    """The model directory a deep tracker uses for this object (none for the other trackers)."""
+    entry = TRACKERS[wildcards.tracker]
+    if wildcards.object not in entry["objects"]:
+        raise ValueError(f"tracker {wildcards.tracker!r} does not track {wildcards.object!r}")
+    return [f"results/models/{entry['models'][wildcards.object]}"] if entry["kind"] == "deep" else []
+
+
+def sequence_stores(wildcards):
+    return expand("results/sequences/{object}/{sequence}.zarr", object=wildcards.object, sequence=SEQUENCES)
+
+
+def external_csvs(wildcards):
+    folder = TRACKERS[wildcards.tracker]["folder"]
+    return expand("{folder}/{object}_{sequence}/prediction_pose.csv", folder=folder, object=wildcards.object,
+                  sequence=SEQUENCES)
+
+
+def tracker_predictions(wildcards):
+    """Every prediction file of one tracker, and the stores holding their ground truth."""
+    objects = TRACKERS[wildcards.tracker]["objects"]
+    return {
+        "predictions": expand("results/predictions/{tracker}/{object}/{sequence}.parquet", tracker=wildcards.tracker,
+                              object=objects, sequence=SEQUENCES),
+        "stores": expand("results/sequences/{object}/{sequence}.zarr", object=objects, sequence=SEQUENCES),
+    }

@@ -21,7 +21,7 @@ rule package_sequence:
         edge_px=config["package"]["marker_edge_px"],
         frames_per_shard=config["package"]["frames_per_shard"],
         seed=lambda wc: object_seed(f"markers:{wc.object}:{wc.sequence}"),
-        config_hash=CONFIG_HASH,
+        config_hash=CAPTURE_HASH,
     log:
         "logs/package/{object}/{sequence}.log",
     benchmark:

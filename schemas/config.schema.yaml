@@ -263,3 +263,65 @@ properties:
           dr_deg: {type: integer, minimum: 1, default: 10}
           width: {type: number, exclusiveMinimum: 0, default: 1.0}
           lr: {type: number, exclusiveMinimum: 0, default: 0.005}
+  evaluate:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Trackers on every sequence under the paper's protocols, scores and tables (sixdof.tracking, sixdof.tables, docs/tracking.md).
+    properties:
+      iterations: {type: integer, minimum: 1, default: 3, description: Network iterations per frame of the deep trackers (the authors' test loop uses 3).}
+      reset_every: {type: integer, minimum: 1, default: 15, description: Frames between resets to the ground truth (occlusion and interaction).}
+      failure:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: The free-hard failure rule.
+        properties:
+          t_mm: {type: number, exclusiveMinimum: 0, default: 30}
+          r_deg: {type: number, exclusiveMinimum: 0, default: 20}
+          frames: {type: integer, minimum: 1, default: 7, description: A failure is more than this many consecutive lost frames.}
+      device: {type: string, enum: [auto, cpu, cuda], default: auto}
+      threads: {type: integer, minimum: 1, default: 1, description: CPU threads of one tracking job.}
+      gpus: {type: integer, minimum: 0, default: 0, description: "GPUs one deep-tracking job asks the scheduler for (resources: gpu)."}
+      sanity: {type: boolean, default: true, description: Also run the ground-truth (scores zero) and static trackers.}
+      icp:
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          enabled: {type: boolean, default: true}
+          crop_px: {type: integer, minimum: 16, default: 64, description: Side of the rendered crop the model points come from.}
+          max_dist_mm: {type: number, exclusiveMinimum: 0, default: 20, description: Correspondence gate.}
+          n_iter: {type: integer, minimum: 1, default: 10}
+      tan2015:
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          enabled: {type: boolean, default: true}
+          grid: {type: integer, minimum: 2, default: 20, description: Feature points per side of the crop lattice.}
+          crop_px: {type: integer, minimum: 16, default: 48}
+          iterations: {type: integer, minimum: 1, default: 2}
+          dt_mm: {type: number, exclusiveMinimum: 0, default: 20, description: Translation scale of the training perturbations.}
+          dr_deg: {type: number, exclusiveMinimum: 0, default: 10, description: Rotation scale of the training perturbations.}
+          n_train: {type: integer, minimum: 10, default: 3000, description: Synthetic perturbations the forest is trained on, per object.}
+          n_trees: {type: integer, minimum: 1, default: 40}
+      custom:
+        type: object
+        default: {}
+        description: "Your trackers: name -> {class: 'package.module:Class', kwargs: {...}, label: ...}; each becomes a Table 3 row."
+        propertyNames: {pattern: "^[a-z][a-z0-9_]{0,63}$"}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [class]
+          properties:
+            class: {type: string, pattern: "^[A-Za-z_][A-Za-z0-9_.]*:[A-Za-z_][A-Za-z0-9_]*$"}
+            kwargs: {type: object, default: {}}
+            label: {type: string}
+      external:
+        type: object
+        default: {}
+        description: "Predictions made elsewhere: name -> folder of <object>_<sequence>/prediction_pose.csv (the release layout); each becomes a Table 3 row."
+        propertyNames: {pattern: "^[a-z][a-z0-9_]{0,63}$"}
+        additionalProperties: {type: string}

@@ -29,9 +29,13 @@ def test_dry_run_default_and_paper(workdir):
     assert paper["simulate_session"] == 7 + 11 * 28
     assert default["ground_truth_sequence"] == 3 * 27 and paper["ground_truth_sequence"] == 11 * 27
     assert default["object_calibration"] == 3 and default["accuracy_report"] == 1
-    # training: 9 objects at the default setting, 5 sweep settings of dragon, 3 baseline sets;
-    # 3 specific + multi + generic + 3 leave-one-out + 5 sweep + 3 Garon & Lalonde 2017 models
-    assert default["synthesize"] == 9 + 5 + 3 and default["train_model"] == 3 + 1 + 1 + 3 + 5 + 3
+    # training: 9 objects at the default setting, 3 sweep settings of dragon, 3 baseline sets;
+    # 3 specific + multi + generic + 3 leave-one-out + 3 sweep + 3 Garon & Lalonde 2017 models
+    assert default["synthesize"] == 9 + 3 + 3 and default["train_model"] == 3 + 1 + 1 + 3 + 3 + 3
+    # tracking: one job per (tracker, object): 7 Table 3 trackers and 2 sanity ones on 3 objects,
+    # 3 sweep trackers on dragon; one score file per tracker
+    assert default["track"] == 9 * 3 + 3 and default["score_tracker"] == 9 + 3
+    assert paper["track"] == 9 * 11 + 9 * 11 and paper["score_tracker"] == 9 + 9
     # the paper: 44 objects, 11 x 9 sweep settings (Dt and Dr one at a time), 11 baseline sets
     assert paper["synthesize"] == 44 + 99 + 11 and paper["train_model"] == 11 + 1 + 1 + 11 + 99 + 11
 

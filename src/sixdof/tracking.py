@@ -389,6 +389,179 @@ class RandomForestTracker(Tracker):
         return pose.copy()
 
 
+# ------------------------------------------------------------------------ the evaluation plan
+TABLE3_LABELS = {
+    "specific": "Ours specific", "multi": "Ours multi-object", "generic": "Ours generic (others only)",
+    "loo": "Ours generic (leave-one-out)", "garon2017": "Garon and Lalonde 2017", "tan2015": "Tan et al. 2015",
+    "icp": "ICP (point-to-plane)", "static": "Static (sanity)", "ground_truth": "Ground truth (sanity)",
+}
+
+
+def tracker_plan(eval_cfg: dict, model_plan: dict, benchmark: list) -> dict:
+    """Every tracker of the evaluation: name -> ``{"kind", "table", "label", "models", "objects"}``.
+
+    Deep trackers come from the model plan (:func:`sixdof.training.model_plan`), one tracker per
+    role, each object tracked by the model meant for it: ``specific`` (``specific_<o>``),
+    ``multi``, ``generic`` (never saw a benchmark object), ``loo`` (``loo_<o>``, never saw o),
+    ``garon2017`` (``garon2017_<o>``) and the Table 2 trackers ``sweep_dt<mm>_dr<deg>``.
+    ``kind`` is ``deep``, ``tan2015``, ``icp``, ``static``, ``ground_truth``, ``custom`` (a
+    user's class, ``evaluate.custom``) or ``external`` (a folder of release-format predictions,
+    ``evaluate.external``); ``table`` is ``table3``, ``table2`` (with ``setting`` = [Dt mm, Dr
+    deg]) or ``sanity``."""
+    from .training import parse_dataset_name
+
+    plan: dict = {}
+
+    def entry(name, kind, table, objects, models=None, label=None, **extra):
+        plan[name] = {"name": name, "kind": kind, "table": table, "label": label or TABLE3_LABELS.get(name, name),
+                      "objects": list(objects), "models": dict(models or {}), **extra}
+
+    by_role: dict = {}
+    for model, m in model_plan.items():
+        role = m["role"]
+        if role in ("specific", "garon2017"):
+            by_role.setdefault(role, {})[m["objects"][0]] = model
+        elif role in ("multi", "generic"):
+            by_role.setdefault(role, {}).update({o: model for o in benchmark})
+        elif role == "loo":
+            (left_out,) = [o for o in benchmark if o not in m["objects"]]
+            by_role.setdefault("loo", {})[left_out] = model
+        elif role == "sweep":
+            name = model.rsplit("_", 1)[0] if model.endswith("_" + m["objects"][0]) else model
+            by_role.setdefault(name, {})[m["objects"][0]] = model
+    for role in ("specific", "multi", "generic", "loo", "garon2017"):
+        if role in by_role:
+            entry(role, "deep", "table3", [o for o in benchmark if o in by_role[role]], by_role[role])
+    if eval_cfg["tan2015"]["enabled"]:
+        entry("tan2015", "tan2015", "table3", benchmark)
+    if eval_cfg["icp"]["enabled"]:
+        entry("icp", "icp", "table3", benchmark)
+    for name, models in sorted(by_role.items()):
+        if name.startswith("sweep_"):
+            d = parse_dataset_name(model_plan[next(iter(models.values()))]["datasets"][0])
+            entry(name, "deep", "table2", sorted(models), models, label=name, setting=[d["dt_mm"], d["dr_deg"]])
+    for name, spec in eval_cfg["custom"].items():
+        entry(name, "custom", "table3", benchmark, label=spec.get("label", name), cls=spec["class"],
+              kwargs=dict(spec.get("kwargs", {})))
+    for name, folder in eval_cfg["external"].items():
+        entry(name, "external", "table3", benchmark, folder=str(folder))
+    if eval_cfg["sanity"]:
+        entry("static", "static", "sanity", benchmark)
+        entry("ground_truth", "ground_truth", "sanity", benchmark)
+    clash = sorted(set(eval_cfg["custom"]) & set(eval_cfg["external"]))
+    if clash:
+        raise ValueError(f"evaluate: {clash} named both as a custom and as an external tracker")
+    return plan
+
+
+def resolve_device(device: str) -> str:
+    """``auto`` -> ``cuda`` when torch sees a GPU, else ``cpu``."""
+    if device != "auto":
+        return device
+    import torch
+
+    return "cuda" if torch.cuda.is_available() else "cpu"
+
+
+def make_tracker(entry: dict, obj: str, mesh_path, width_m: float, eval_cfg: dict, model_dir=None,
+                 seed: int = 0, threads: int = 1) -> Tracker:
+    """The tracker of one :func:`tracker_plan` entry for object ``obj``."""
+    kind = entry["kind"]
+    if kind == "deep":
+        return DeepTracker(model_dir, mesh_path, width_m, iterations=eval_cfg["iterations"],
+                           device=resolve_device(eval_cfg["device"]), name=entry["name"])
+    if kind == "icp":
+        c = eval_cfg["icp"]
+        return ICPTracker(mesh_path, width_m, crop_px=c["crop_px"], max_dist_m=c["max_dist_mm"] / 1000.0,
+                          n_iter=c["n_iter"])
+    if kind == "tan2015":
+        c = eval_cfg["tan2015"]
+        return RandomForestTracker(mesh_path, width_m, grid=c["grid"], crop_px=c["crop_px"], iterations=c["iterations"],
+                                   dt_m=c["dt_mm"] / 1000.0, dr_deg=c["dr_deg"], n_train=c["n_train"],
+                                   n_trees=c["n_trees"], seed=seed, threads=threads)
+    if kind in BUILTIN:
+        return BUILTIN[kind]()
+    if kind == "custom":
+        return load_tracker(entry["cls"], **entry["kwargs"])
+    raise ValueError(f"tracker {entry.get('name')!r}: kind {kind!r} does not run here")
+
+
+def track_sequences(tracker: Tracker, stores, out_paths, eval_cfg: dict, log=None) -> list:
+    """Run ``tracker`` on each sequence store under the paper's protocol of its scenario
+    (:func:`protocol_for`), against the store's ground truth, and write one prediction file per
+    store (:func:`write_predictions`). Returns per-sequence summaries (frames, ms per frame,
+    failures)."""
+    from .scenarios import parse_sequence
+    from .sequences import open_sequence
+
+    f = eval_cfg["failure"]
+    summaries = []
+    for store, out in zip(stores, out_paths):
+        seq = open_sequence(store)
+        sp = parse_sequence(seq.name)
+        protocol = protocol_for(sp["scenario"], sp["params"])
+        res = run_protocol(tracker, sequence_frames(seq), seq.poses, seq.valid, protocol,
+                           reset_every=eval_cfg["reset_every"], fail_t_m=f["t_mm"] / 1000.0,
+                           fail_r_deg=f["r_deg"], fail_frames=f["frames"])
+        meta = {**tracker.metadata(), "protocol": protocol, "object": seq.object, "sequence": seq.name}
+        write_predictions(out, res, seq.timestamps, meta)
+        tracked = ~res["reset"] & np.isfinite(res["pose"][:, 0, 0])
+        ms = 1000.0 * float(np.median(res["time_s"][tracked])) if tracked.any() else float("nan")
+        summaries.append({"sequence": seq.name, "protocol": protocol, "frames": len(seq), "ms_per_frame": ms,
+                          "failures": int(res["failure"].sum())})
+        if log is not None:
+            log.info("%s/%s: %s, %d frames, %.1f ms per frame, %d failures", seq.object, seq.name, protocol,
+                     len(seq), ms, summaries[-1]["failures"])
+    return summaries
+
+
+def count_failures(pred, gt, gt_valid, reset, fail_t_m: float = 0.03, fail_r_deg: float = 20.0,
+                   fail_frames: int = 7) -> np.ndarray:
+    """The failure flags of predictions made elsewhere (:func:`import_release_predictions`): a
+    failure is declared on the frame that makes a run of lost frames (error over ``fail_t_m`` or
+    ``fail_r_deg``, valid ground truth) longer than ``fail_frames``; a reset ends the run, as
+    in :func:`run_protocol`."""
+    pred, gt = np.asarray(pred, np.float64), np.asarray(gt, np.float64)
+    failure = np.zeros(len(pred), bool)
+    run = 0
+    for i in range(len(pred)):
+        if reset[i]:
+            run = 0
+            continue
+        if not gt_valid[i] or not np.isfinite(pred[i, 0, 0]):
+            continue
+        lost = translation_error_m(pred[i], gt[i]) > fail_t_m or rotation_error_deg(pred[i], gt[i]) > fail_r_deg
+        run = run + 1 if lost else 0
+        if run == fail_frames + 1:
+            failure[i] = True
+    return failure
+
+
+def import_release_predictions(csv_path, seq, eval_cfg: dict) -> dict:
+    """A :func:`run_protocol`-like result from a release ``prediction_pose.csv`` (row-major 4x4,
+    metres, OpenGL camera frame, one row per frame of the sequence ``seq``). The frames that
+    equal the ground truth to 1e-6 m and 1e-6 rad are the resets (the authors' evaluation drops
+    them the same way); failures are counted by :func:`count_failures`; times are unknown (NaN)."""
+    from .exchange import ExchangeFormatError, read_pose_csv
+    from .geometry import is_pose, opengl_to_opencv
+
+    gl = read_pose_csv(csv_path)
+    if len(gl) != len(seq):
+        raise ExchangeFormatError(f"{csv_path}: {len(gl)} poses for a sequence of {len(seq)} frames ({seq.path})")
+    finite = np.isfinite(gl).all(axis=(1, 2))
+    if finite.any() and not is_pose(gl[finite], atol=1e-4):
+        raise ExchangeFormatError(f"{csv_path}: a row is not a rigid transform (row-major 4x4 expected)")
+    pose = np.full_like(gl, np.nan)
+    pose[finite] = opengl_to_opencv(gl[finite])
+    ok = finite & seq.valid
+    reset = np.zeros(len(seq), bool)
+    reset[ok] = (translation_error_m(pose[ok], seq.poses[ok]) < 1e-6) & \
+                (np.deg2rad(rotation_error_deg(pose[ok], seq.poses[ok])) < 1e-6)
+    f = eval_cfg["failure"]
+    failure = count_failures(pose, seq.poses, seq.valid, reset, f["t_mm"] / 1000.0, f["r_deg"], f["frames"])
+    return {"pose": pose, "reset": reset, "failure": failure, "time_s": np.full(len(seq), np.nan)}
+
+
 # ------------------------------------------------------------------------ prediction files
 def write_predictions(path, result: dict, timestamps_s, metadata: dict) -> None:
     """One sequence's predictions (:func:`run_protocol` result) as a parquet table in the layout
@@ -434,3 +607,57 @@ def read_predictions(path):
     meta = json.loads((table.schema.metadata or {}).get(b"sixdof_tracker", b"{}"))
     return {"pose": pose, "reset": df["reset"].to_numpy(bool), "failure": df["failure"].to_numpy(bool),
             "time_s": df["time_s"].to_numpy(np.float64)}, meta
+
+
+# ------------------------------------------------------------------------ workflow jobs
+def run_track_job(entry: dict, obj: str, stores, out_paths, mesh_path, info_json, eval_cfg: dict,
+                  model_dirs=(), seed: int = 0, threads: int = 1, log=None) -> list:
+    """The ``track`` job: build the tracker of ``entry`` for ``obj`` and run it on its sequences."""
+    import json
+    from pathlib import Path
+
+    import torch
+
+    torch.set_num_threads(threads)
+    width_m = json.loads(Path(info_json).read_text())["width_m"]
+    tracker = make_tracker(entry, obj, mesh_path, width_m, eval_cfg, model_dir=model_dirs[0] if model_dirs else None,
+                           seed=seed, threads=threads)
+    return track_sequences(tracker, stores, out_paths, eval_cfg, log=log)
+
+
+def run_import_job(entry: dict, stores, csv_paths, out_paths, eval_cfg: dict, log=None) -> None:
+    """The ``import_predictions`` job: release ``prediction_pose.csv`` files -> prediction files."""
+    from .sequences import open_sequence
+
+    for store, csv_path, out in zip(stores, csv_paths, out_paths):
+        seq = open_sequence(store)
+        res = import_release_predictions(csv_path, seq, eval_cfg)
+        meta = {"name": entry["name"], "class": "external", "source": str(csv_path), "object": seq.object,
+                "sequence": seq.name}
+        write_predictions(out, res, seq.timestamps, meta)
+        if log is not None:
+            log.info("%s: %d frames, %d resets, %d failures", csv_path, len(seq), int(res["reset"].sum()),
+                     int(res["failure"].sum()))
+
+
+def export_release_predictions(pred_paths, out_dir) -> None:
+    """Prediction files -> ``out_dir/<object>_<sequence>/prediction_pose.csv`` (the release's
+    evaluation input: row-major 4x4, metres, OpenGL camera frame). Frames without a prediction
+    (before the first valid ground truth) are written as NaN rows. Written atomically."""
+    from pathlib import Path
+
+    from . import atomic
+    from .exchange import write_pose_csv
+    from .geometry import opencv_to_opengl
+
+    with atomic.atomic_path(out_dir) as tmp:
+        Path(tmp).mkdir(parents=True)
+        for p in pred_paths:
+            res, meta = read_predictions(p)
+            pose = res["pose"]
+            gl = np.full_like(pose, np.nan)
+            ok = np.isfinite(pose[:, 0, 0])
+            gl[ok] = opencv_to_opengl(pose[ok])
+            d = Path(tmp) / f"{meta['object']}_{meta['sequence']}"
+            d.mkdir()
+            write_pose_csv(d / "prediction_pose.csv", gl)

@@ -1,0 +1,117 @@
+#!/usr/bin/env python
+"""Frames/s of every tracker on this machine, and the deep tracker next to its naive counterpart,
+measured in the same run on one packaged sequence (frames preloaded, so store reading is not
+counted; every render, crop and network iteration is).
+
+- static, ICP (point-to-plane), Tan et al. 2015 (forest training reported apart);
+- the deep tracker with each trained default model given (``--models``);
+- the naive deep tracker: the same model, but each iteration renders the whole colour frame and
+  crops it afterwards (how the release's training code makes a crop) instead of rendering the
+  crop window directly;
+- the paper-size network (garon2018, width 1, 150 px crops, untrained weights: timing only).
+
+    .venv/bin/python scripts/benchmark_trackers.py --object dragon --sequence interaction_translation \
+        --models specific_dragon garon2017_dragon --threads 2 --out results/benchmarks/trackers.json
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def timed(tracker, frames, gt, valid, protocol="reset"):
+    from sixdof.tracking import run_protocol
+
+    res = run_protocol(tracker, frames, gt, valid, protocol)
+    t = res["time_s"][~res["reset"] & np.isfinite(res["pose"][:, 0, 0])]
+    return {"frames": int(len(t)), "median_ms": 1000 * float(np.median(t)), "fps": float(1.0 / np.median(t))}
+
+
+def naive_deep(model_dir, mesh, width_m, iterations):
+    """The deep tracker whose crops come from full-frame renders."""
+    from sixdof.camera import crop_image
+    from sixdof.render import Light
+    from sixdof.synth import DEFAULT_LIGHT, relative_depth
+    from sixdof.tracking import DeepTracker
+
+    class NaiveDeep(DeepTracker):
+        def inputs(self, frame, pose):
+            c = self.crops
+            win = c.window(pose, frame.intrinsics)
+            full = c.r.render([(c.key, pose)], frame.intrinsics, light=Light(**DEFAULT_LIGHT))  # lit, as make_pairs_naive
+            rgb_b, d_b = c.observed(frame, win)
+            z = pose[2, 3]
+            return (crop_image(full.rgb, win, c.S), relative_depth(crop_image(full.depth, win, c.S), z), rgb_b,
+                    relative_depth(d_b, z))
+
+    return NaiveDeep(model_dir, mesh, width_m, iterations=iterations, name="naive")
+
+
+def paper_size_model(out_dir, crop_px=150):
+    import torch
+
+    from sixdof.networks import build
+    from sixdof.training import save_model
+
+    torch.manual_seed(0)
+    spec = {"architecture": "garon2018", "input_px": crop_px, "width": 1.0}
+    net = build(spec)
+    save_model(out_dir, net, {"network": spec, "objects": ["untrained"], "dt_m": 0.03, "dr_deg": 20.0, "margin": 0.1,
+                              "crop_px": crop_px, "mean": [0.0] * 8, "std": [1.0] * 8, "sampler": "paper"})
+    return out_dir
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--object", default="dragon")
+    ap.add_argument("--sequence", default="interaction_translation")
+    ap.add_argument("--models", nargs="*", default=["specific_dragon", "garon2017_dragon"])
+    ap.add_argument("--iterations", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--out", default="results/benchmarks/trackers.json")
+    a = ap.parse_args()
+
+    import torch
+
+    from sixdof.sequences import open_sequence
+    from sixdof.tracking import ICPTracker, RandomForestTracker, StaticTracker, DeepTracker, sequence_frames
+
+    torch.set_num_threads(a.threads)
+    seq = open_sequence(f"results/sequences/{a.object}/{a.sequence}.zarr")
+    frames = list(sequence_frames(seq))
+    info = json.loads(Path(f"results/objects/{a.object}/model_info.json").read_text())
+    mesh, width = info["mesh"], info["width_m"]
+    gt, valid = seq.poses, seq.valid
+    out = {"sequence": f"{a.object}/{a.sequence}", "threads": a.threads, "iterations": a.iterations, "trackers": {}}
+    R = out["trackers"]
+    R["static"] = timed(StaticTracker(), frames, gt, valid)
+    R["icp"] = timed(ICPTracker(mesh, width), frames, gt, valid)
+    t0 = time.perf_counter()
+    rf = RandomForestTracker(mesh, width, threads=a.threads)
+    out["tan2015_training_s"] = time.perf_counter() - t0
+    R["tan2015"] = timed(rf, frames, gt, valid)
+    for m in a.models:
+        d = Path(f"results/models/{m}")
+        if d.is_dir():
+            R[f"deep:{m}"] = timed(DeepTracker(d, mesh, width, iterations=a.iterations), frames, gt, valid)
+            if m == a.models[0]:
+                R[f"naive deep:{m}"] = timed(naive_deep(d, mesh, width, a.iterations), frames, gt, valid)
+    with tempfile.TemporaryDirectory() as tmp:
+        big = paper_size_model(Path(tmp) / "paper")
+        R["deep:paper-size (150 px, width 1, untrained)"] = timed(DeepTracker(big, mesh, width, iterations=a.iterations),
+                                                                  frames, gt, valid)
+    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.out).write_text(json.dumps(out, indent=2) + "\n")
+    print(f"{'tracker':52s} {'ms/frame':>9s} {'fps':>7s}")
+    for k, v in R.items():
+        print(f"{k:52s} {v['median_ms']:9.1f} {v['fps']:7.1f}")
+    print(f"Tan et al. forest training: {out['tan2015_training_s']:.1f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,8 @@
+from sixdof.runlog import log_to
+from sixdof.tracking import run_track_job
+
+with log_to(snakemake.log[0]) as log:
+    p = snakemake.params
+    run_track_job(p.entry, snakemake.wildcards.object, list(snakemake.input.stores), list(snakemake.output),
+                  snakemake.input.mesh, snakemake.input.info, p.evaluate, model_dirs=list(snakemake.input.model),
+                  seed=p.seed, threads=snakemake.threads, log=log)

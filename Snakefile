@@ -12,6 +12,31 @@ report: "docs/report/workflow.rst"
 
 
 include: "rules/common.smk"
+
+
+# cheap jobs run where Snakemake runs, not through a cluster's queue; the stage targets have no job
+localrules:
+    all,
+    objects,
+    simulate,
+    ingest,
+    calibration,
+    ground_truth,
+    accuracy,
+    package,
+    markers,
+    export,
+    import_release,
+    synth,
+    train,
+    evaluate,
+    gather_models_info,
+    dataset_index,
+    score_tracker,
+    tables,
+    plots,
+
+
 include: "rules/objects.smk"
 include: "rules/simulate.smk"
 include: "rules/calibration.smk"

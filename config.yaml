@@ -13,7 +13,8 @@ capture:
   scenarios: [stability, occlusion, interaction]
   pivot_corners: 4
 simulate:
-  color_size: [960, 540]
+  # the colour camera at a third of the Kinect V2 resolution (fx = 1081.37 / 3); paper: 1920x1080
+  color_size: [640, 360]
   fps: 30
   vicon_rate_hz: 100
   # shortened sequences: stability keeps 10 scored frames after the 20 skipped ones

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The project's checks: unit and integration tests, the Snakemake linter, and dry runs of the
-# default and the paper-scale configuration. Run after scripts/setup.sh.
+# default and the paper-scale configuration, and (as root) the SLURM test. Run after scripts/setup.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export PATH="$PWD/.venv/bin:$PATH"
@@ -13,3 +13,9 @@ echo "== dry run: config/paper.yaml"
 snakemake -n --quiet rules --configfile config/paper.yaml
 echo "== pytest"
 python -m pytest -q tests
+if [ "$(id -u)" = 0 ]; then
+  echo "== SLURM test (single-node cluster on this machine)"
+  bash scripts/test_slurm.sh
+else
+  echo "== SLURM test skipped: it needs root (it installs and starts slurmctld, slurmd, munge)"
+fi

@@ -143,3 +143,112 @@ def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):
     (workdir / "real.yaml").write_text(f"capture:\n  source: {tmp_path}\n")
     proc = run_snakemake(["simulate", "-n", "--configfile", "real.yaml"], cwd=workdir)
     assert "simulate_session" not in proc.stdout
+
+
+def _table3_cell(csv_path, tracker, column):
+    import pandas as pd
+
+    t = pd.read_csv(csv_path).set_index("tracker")
+    return float(t.loc[tracker, column])
+
+
+@pytest.mark.workflow
+def test_tiny_full_reproduction_tables_and_report(workdir):
+    """The whole DAG on the tiny config; the tables recomputed by hand from the per-frame files;
+    the release CSV export scored back as an external tracker; the HTML report."""
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    from sixdof.sequences import open_sequence
+
+    run_snakemake(["--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
+    tables = workdir / "results/tables"
+    for stem in ("table3", "table2", "speed"):
+        for ext in ("csv", "md", "tex", "html"):
+            assert (tables / f"{stem}.{ext}").stat().st_size > 100
+    for png in ("error_vs_occlusion", "error_vs_speed", "jitter"):
+        assert (workdir / f"results/plots/{png}.png").stat().st_size > 5000
+    t3 = pd.read_csv(tables / "table3.csv").set_index("tracker")
+    assert {"specific", "multi", "generic", "loo", "garon2017", "tan2015", "icp", "static", "ground_truth"} <= set(t3.index)
+    gt_row = t3.loc["ground_truth", [c for c in t3.columns if c.startswith(("occlusion_", "interaction_"))]]
+    assert np.nanmax(gt_row.to_numpy(float)) == 0 and t3.loc["ground_truth", "failures"] == 0
+    assert np.nanmax(t3.loc["static", [c for c in t3.columns if c.startswith("stability_")]].to_numpy(float)) == 0
+
+    def raw(tracker, seq):
+        """Poses and reset flags read straight from a prediction file (no sixdof reader)."""
+        df = pq.read_table(workdir / f"results/predictions/{tracker}/lego/{seq}.parquet").to_pandas()
+        T = df[[f"T{i}{j}" for i in range(4) for j in range(4)]].to_numpy().reshape(-1, 4, 4)
+        return T, df["reset"].to_numpy(bool)
+
+    def store(seq):
+        s = open_sequence(workdir / f"results/sequences/lego/{seq}.zarr")
+        return s.poses, s.valid
+
+    # occlusion 30 %: translation errors of h_30 and v_30 pooled, resets dropped, median
+    errs = []
+    for seq in ("occlusion_h_30", "occlusion_v_30"):
+        T, reset = raw("static", seq)
+        gt, valid = store(seq)
+        keep = valid & ~reset
+        errs += list(1000 * np.linalg.norm(T[keep, :3, 3] - gt[keep, :3, 3], axis=1))
+    assert np.isclose(t3.loc["static", "occlusion_mm_30"], np.median(errs))
+    # interaction, first translation bin (0, 12.5] mm/frame of ground-truth speed, free-hard left out
+    errs = []
+    for seq in ("interaction_translation", "interaction_rotation", "interaction_full"):
+        T, reset = raw("specific", seq)
+        gt, valid = store(seq)
+        speed = np.full(len(gt), np.nan)
+        speed[1:] = np.where(valid[1:] & valid[:-1], 1000 * np.linalg.norm(np.diff(gt[:, :3, 3], axis=0), axis=1), np.nan)
+        keep = valid & ~reset & (speed > 0) & (speed <= 12.5)
+        errs += list(1000 * np.linalg.norm(T[keep, :3, 3] - gt[keep, :3, 3], axis=1))
+    assert np.isclose(t3.loc["specific", "interaction_mm_(0,12.5]"], np.median(errs))
+    # stability: median jitter over frames > 20 of the four near sequences, ICP
+    jit = []
+    for k in (1, 2, 3, 4):
+        T, _ = raw("icp", f"stability_near_{k}")
+        jit += list(1000 * np.linalg.norm(np.diff(T[:, :3, 3], axis=0), axis=1)[20:])
+    assert np.isclose(t3.loc["icp", "stability_mm_near"], np.median(jit))
+
+    # the release CSV export of a tracker, scored back as an external tracker, gives its row
+    run_snakemake(["results/export/predictions/static", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
+    assert (workdir / "results/export/predictions/static/lego_interaction_hard/prediction_pose.csv").is_file()
+    (workdir / "ext.yaml").write_text("evaluate:\n  external: {static_csv: results/export/predictions/static}\n")
+    proc = run_snakemake(["tables", "-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "ext.yaml"], cwd=workdir)
+    assert job_counts(proc.stdout) == {"import_predictions": 1, "score_tracker": 1, "tables": 1, "total": 3}
+    run_snakemake(["tables", "--cores", "2", "--configfile", "config/tiny.yaml", "ext.yaml"], cwd=workdir)
+    t3 = pd.read_csv(tables / "table3.csv").set_index("tracker")
+    cols = [c for c in t3.columns if c.startswith(("stability_", "occlusion_", "interaction_"))] + ["failures"]
+    assert np.allclose(t3.loc["static_csv", cols].to_numpy(float), t3.loc["static", cols].to_numpy(float), equal_nan=True)
+
+    # the report holds the tables and plots
+    run_snakemake(["--report", "report.html", "--configfile", "config/tiny.yaml", "ext.yaml"], cwd=workdir)
+    html = (workdir / "report.html").read_text(errors="replace")
+    assert "table3.html" in html and "error_vs_occlusion.png" in html and "accuracy.md" in html
+
+    # a full run leaves nothing to do
+    proc = run_snakemake(["-n", "--configfile", "config/tiny.yaml", "ext.yaml"], cwd=workdir)
+    assert "Nothing to be done" in proc.stdout + proc.stderr
+
+    # bad inputs on the real DAG: each job fails naming the file, and leaves no output behind
+    def fails(target, rule, configs=("config/tiny.yaml",), needle=""):
+        proc = run_snakemake([target, "--cores", "1", "--forcerun", rule, "--configfile", *configs], cwd=workdir,
+                             check=False)
+        log = "".join(p.read_text(errors="replace") for p in (workdir / "logs").rglob("*.log"))
+        assert proc.returncode != 0 and needle in proc.stdout + proc.stderr + log, needle
+        assert not (workdir / target).exists()
+
+    model = workdir / "results/models/specific_lego/model.safetensors"
+    good = model.read_bytes()
+    model.write_bytes(good[: len(good) // 2])
+    fails("results/predictions/specific/lego/occlusion_0.parquet", "track", needle="model.safetensors")
+    model.write_bytes(good)
+    shard = next((workdir / "results/sequences/lego/occlusion_0.zarr/depth/c").rglob("*"))
+    while shard.is_dir():
+        shard = next(shard.iterdir())
+    shard.unlink()
+    fails("results/predictions/static/lego/occlusion_0.parquet", "track", needle="truncated")
+    csv = workdir / "results/export/predictions/static/lego_occlusion_0/prediction_pose.csv"
+    csv.write_text("\n".join(csv.read_text().splitlines()[:-3]) + "\n")
+    fails("results/predictions/static_csv/lego/occlusion_0.parquet", "import_predictions",
+          ("config/tiny.yaml", "ext.yaml"), needle="prediction_pose.csv")
+

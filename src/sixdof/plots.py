@@ -29,6 +29,16 @@ def _save(plt, fig, out_png) -> None:
     plt.close(fig)
 
 
+def _error_axes(axes, xlabels) -> None:
+    """Labels, symmetric-log y axis and grid of a (translation, rotation) error figure."""
+    for ax, xl, yl in zip(axes, xlabels, ("translation error (mm)", "rotation error (degrees)")):
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.set_yscale("symlog", linthresh=1.0)
+        ax.grid(alpha=0.3)
+    axes[1].legend(fontsize=7)
+
+
 def error_vs_occlusion(rows: pd.DataFrame, labels: dict, out_png) -> None:
     """Median error per occlusion percentage (h and v merged, resets dropped), a line per tracker."""
     plt, fig, axes = _figure()
@@ -38,12 +48,7 @@ def error_vs_occlusion(rows: pd.DataFrame, labels: dict, out_png) -> None:
             med = [np.median(g.loc[g.occlusion_percent == p, unit]) if (g.occlusion_percent == p).any() else np.nan
                    for p in OCCLUSION_LEVELS]
             ax.plot(OCCLUSION_LEVELS, med, "o-", label=labels.get(tracker, tracker))
-    for ax, name in zip(axes, ("translation error (mm)", "rotation error (degrees)")):
-        ax.set_xlabel("occlusion (%)")
-        ax.set_ylabel(name)
-        ax.set_yscale("symlog", linthresh=1.0)
-        ax.grid(alpha=0.3)
-    axes[1].legend(fontsize=7)
+    _error_axes(axes, ("occlusion (%)", "occlusion (%)"))
     fig.suptitle("Occlusion scenario: median error against occlusion")
     _save(plt, fig, out_png)
 
@@ -58,13 +63,7 @@ def error_vs_speed(rows: pd.DataFrame, labels: dict, out_png) -> None:
                                      (axes[1], "deg", "speed_deg", SPEED_EDGES_DEG)):
             med, _ = binned_medians(g[unit], g[key], edges)
             ax.plot(0.5 * (edges[:-1] + edges[1:]), med, "o-", label=labels.get(tracker, tracker))
-    for ax, xl, yl in ((axes[0], "ground-truth speed (mm/frame)", "translation error (mm)"),
-                       (axes[1], "ground-truth speed (degrees/frame)", "rotation error (degrees)")):
-        ax.set_xlabel(xl)
-        ax.set_ylabel(yl)
-        ax.set_yscale("symlog", linthresh=1.0)
-        ax.grid(alpha=0.3)
-    axes[1].legend(fontsize=7)
+    _error_axes(axes, ("ground-truth speed (mm/frame)", "ground-truth speed (degrees/frame)"))
     fig.suptitle("Interaction scenario: median error against speed")
     _save(plt, fig, out_png)
 

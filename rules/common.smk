@@ -129,7 +129,7 @@ def model_stores(wildcards):
 
 
 # ------------------------------------------------------------------------------ evaluation
-from sixdof.tracking import tracker_plan
+from sixdof.tracking import tracker_plan, tracker_settings
 
 TRACKERS = tracker_plan(config["evaluate"], MODEL_PLAN, BENCHMARK_OBJECTS)
 RUN_TRACKERS = [t for t, e in TRACKERS.items() if e["kind"] != "external"]

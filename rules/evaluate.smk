@@ -14,7 +14,7 @@ rule track:
         tracker=_one_of(RUN_TRACKERS),
     params:
         entry=lambda wc: TRACKERS[wc.tracker],
-        evaluate=config["evaluate"],
+        evaluate=lambda wc: tracker_settings(TRACKERS[wc.tracker], config["evaluate"]),
         seed=lambda wc: object_seed(f"track:{wc.tracker}:{wc.object}"),
     log:
         "logs/track/{tracker}/{object}.log",
@@ -41,7 +41,7 @@ rule import_predictions:
         tracker=_one_of(EXTERNAL_TRACKERS),
     params:
         entry=lambda wc: TRACKERS[wc.tracker],
-        evaluate=config["evaluate"],
+        evaluate=lambda wc: tracker_settings(TRACKERS[wc.tracker], config["evaluate"]),
     log:
         "logs/track/{tracker}/{object}.log",
     threads: 1

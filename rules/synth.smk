@@ -10,6 +10,8 @@ rule synth_backgrounds:
         simulated=config["synth"]["backgrounds"] == "simulated",
     log:
         "logs/synth/backgrounds.log",
+    # the models gate the long tracking jobs: start them as early as their inputs allow
+    priority: 10
     threads: 1
     resources:
         mem_mb=2000,
@@ -37,6 +39,8 @@ rule synthesize:
         "logs/synth/{dataset}.log",
     benchmark:
         "benchmarks/synth/{dataset}.tsv"
+    # the models gate the long tracking jobs: start them as early as their inputs allow
+    priority: 10
     threads: config["synth"]["threads"]
     resources:
         mem_mb=lambda wc, threads: 1500 * threads,

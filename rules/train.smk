@@ -16,6 +16,8 @@ rule train_model:
         "logs/train/{model}.log",
     benchmark:
         "benchmarks/train/{model}.tsv"
+    # the models gate the long tracking jobs: start them as early as their inputs allow
+    priority: 10
     threads: config["train"]["threads"]
     resources:
         mem_mb=lambda wc, threads: 2000 + 1000 * threads,

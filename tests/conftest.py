@@ -39,16 +39,29 @@ def run_snakemake(args, cwd=ROOT, check=True, timeout=1800):
     return proc
 
 
-@pytest.fixture
-def workdir(tmp_path):
-    """A copy of the workflow (not its results) in a temporary folder, to run the DAG in."""
-    dst = tmp_path / "wf"
+def workflow_copy(dst: Path) -> Path:
+    """A copy of the workflow (not its results) at ``dst``, to run the DAG in."""
     dst.mkdir()
-    for name in ("Snakefile", "rules", "workflow_scripts", "schemas", "config", "config.yaml", "envs", "docs"):
+    for name in ("Snakefile", "rules", "workflow_scripts", "schemas", "config", "config.yaml", "envs", "docs",
+                 "profiles"):
         src = ROOT / name
         (shutil.copytree if src.is_dir() else shutil.copy2)(src, dst / name)
     os.symlink(ROOT / "data", dst / "data")
     return dst
+
+
+@pytest.fixture
+def workdir(tmp_path):
+    return workflow_copy(tmp_path / "wf")
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    """The whole DAG run once on config/tiny.yaml, shared by a module's tests (which only add to
+    it; the test that damages inputs comes last)."""
+    wd = workflow_copy(tmp_path_factory.mktemp("tiny") / "wf")
+    run_snakemake(["--cores", "2", "--configfile", "config/tiny.yaml"], cwd=wd)
+    return wd
 
 
 # choose the OpenGL platform once for the whole test session (subprocesses inherit it)

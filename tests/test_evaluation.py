@@ -105,3 +105,15 @@ def test_sanity_check_catches_a_broken_score():
     gt_rows.loc[gt_rows.scenario == "occlusion", "mm"] = 0.5
     with pytest.raises(ValueError, match="ground_truth"):
         check_sanity(table3(pd.concat([rows, gt_rows], ignore_index=True)))
+
+
+def test_a_tracker_depends_only_on_its_own_settings():
+    from sixdof.tracking import tracker_settings
+
+    cfg = {**EVAL, "reset_every": 15, "iterations": 3, "device": "auto", "icp": {"enabled": True, "n_iter": 10},
+           "tan2015": {"enabled": True, "n_trees": 40}}
+    other = {**cfg, "external": {"theirs": "/x"}, "tan2015": {"enabled": True, "n_trees": 80}, "iterations": 2}
+    icp = {"kind": "icp"}
+    assert tracker_settings(icp, cfg) == tracker_settings(icp, other)
+    assert tracker_settings({"kind": "deep"}, cfg) != tracker_settings({"kind": "deep"}, other)
+    assert tracker_settings({"kind": "static"}, cfg) == {"reset_every": 15, "failure": EVAL["failure"]}

@@ -69,9 +69,9 @@ def test_bad_config_is_rejected(workdir):
 
 
 @pytest.mark.workflow
-def test_tiny_capture_chain(workdir):
+def test_tiny_capture_chain(tiny_run):
     """simulate -> ingest -> calibration -> ground truth -> accuracy report, on the tiny config."""
-    run_snakemake(["accuracy", "package", "markers", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
+    workdir = tiny_run
     raw = workdir / "resources/raw"
     sessions = sorted(p.name for p in raw.iterdir())
     assert len(sessions) == 7 + 28 and "lego-interaction_hard" in sessions
@@ -115,9 +115,9 @@ def test_tiny_capture_chain(workdir):
 
 
 @pytest.mark.workflow
-def test_tiny_training_jobs(workdir):
+def test_tiny_training_jobs(tiny_run):
     """synth -> train on the tiny config; then a new object reruns only what depends on it."""
-    run_snakemake(["train", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
+    workdir = tiny_run
     from sixdof.synth import open_pairs
     from sixdof.training import load_model
 
@@ -137,6 +137,11 @@ def test_tiny_training_jobs(workdir):
     jobs = job_counts(proc.stdout)
     assert jobs["synthesize"] == 1 and jobs["train_model"] == 3     # multi, generic, loo_lego
     assert jobs.get("prepare_object") == 1 and "simulate_session" not in jobs
+    # the whole DAG: the trackers using those models are rerun and rescored, nothing else
+    jobs = job_counts(run_snakemake(["-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "more.yaml"],
+                                    cwd=workdir).stdout)
+    assert jobs == {"prepare_object": 1, "gather_models_info": 1, "synthesize": 1, "train_model": 3, "track": 3,
+                    "score_tracker": 3, "tables": 1, "plots": 1, "all": 1, "total": 15}
 
 
 def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):
@@ -153,15 +158,15 @@ def _table3_cell(csv_path, tracker, column):
 
 
 @pytest.mark.workflow
-def test_tiny_full_reproduction_tables_and_report(workdir):
+def test_tiny_full_reproduction_tables_and_report(tiny_run):
     """The whole DAG on the tiny config; the tables recomputed by hand from the per-frame files;
-    the release CSV export scored back as an external tracker; the HTML report."""
+    the release CSV export scored back as an external tracker; the HTML report; bad inputs."""
     import pandas as pd
     import pyarrow.parquet as pq
 
     from sixdof.sequences import open_sequence
 
-    run_snakemake(["--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
+    workdir = tiny_run
     tables = workdir / "results/tables"
     for stem in ("table3", "table2", "speed"):
         for ext in ("csv", "md", "tex", "html"):
@@ -215,7 +220,7 @@ def test_tiny_full_reproduction_tables_and_report(workdir):
     (workdir / "ext.yaml").write_text("evaluate:\n  external: {static_csv: results/export/predictions/static}\n")
     proc = run_snakemake(["tables", "-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "ext.yaml"], cwd=workdir)
     assert job_counts(proc.stdout) == {"import_predictions": 1, "score_tracker": 1, "tables": 1, "total": 3}
-    run_snakemake(["tables", "--cores", "2", "--configfile", "config/tiny.yaml", "ext.yaml"], cwd=workdir)
+    run_snakemake(["--cores", "2", "--configfile", "config/tiny.yaml", "ext.yaml"], cwd=workdir)
     t3 = pd.read_csv(tables / "table3.csv").set_index("tracker")
     cols = [c for c in t3.columns if c.startswith(("stability_", "occlusion_", "interaction_"))] + ["failures"]
     assert np.allclose(t3.loc["static_csv", cols].to_numpy(float), t3.loc["static", cols].to_numpy(float), equal_nan=True)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .camera import Intrinsics
+from .geometry import mm_to_m
 from .metrics import rotation_error_deg, translation_error_m
 
 PROTOCOLS = ("no_reset", "reset", "failures")
@@ -49,6 +50,7 @@ class Tracker:
 
     name = "tracker"
     uses_ground_truth = False  # only the sanity tracker may look at the answers
+    uses_images = True  # False: the runner does not decode the frames' colour and depth
 
     def metadata(self) -> dict:
         return {"name": self.name, "class": f"{type(self).__module__}:{type(self).__qualname__}"}
@@ -64,6 +66,7 @@ class StaticTracker(Tracker):
     """Never moves: reports the pose it was last reset to."""
 
     name = "static"
+    uses_images = False
 
     def reset(self, frame, pose):
         self.pose = np.array(pose, dtype=np.float64)
@@ -77,6 +80,7 @@ class GroundTruthTracker(Tracker):
 
     name = "ground_truth"
     uses_ground_truth = True
+    uses_images = False
 
     def reset(self, frame, pose):
         pass
@@ -115,10 +119,12 @@ def protocol_for(scenario: str, params: dict) -> str:
     return "reset"
 
 
-def sequence_frames(seq):
-    """Frames of a packaged sequence (:func:`sixdof.sequences.open_sequence`), in order."""
+def sequence_frames(seq, images: bool = True):
+    """Frames of a packaged sequence (:func:`sixdof.sequences.open_sequence`), in order;
+    ``images=False`` leaves ``rgb`` and ``depth_m`` as None (nothing decoded)."""
     for i in range(len(seq)):
-        yield Frame(i, seq.rgb(i), seq.depth_m(i), seq.intrinsics, float(seq.timestamps[i]))
+        yield Frame(i, seq.rgb(i) if images else None, seq.depth_m(i) if images else None, seq.intrinsics,
+                    float(seq.timestamps[i]))
 
 
 def run_protocol(tracker: Tracker, frames, gt_poses, gt_valid, protocol: str, reset_every: int = 15,
@@ -454,13 +460,16 @@ def tracker_plan(eval_cfg: dict, model_plan: dict, benchmark: list) -> dict:
     return plan
 
 
-def resolve_device(device: str) -> str:
-    """``auto`` -> ``cuda`` when torch sees a GPU, else ``cpu``."""
-    if device != "auto":
-        return device
-    import torch
-
-    return "cuda" if torch.cuda.is_available() else "cpu"
+def tracker_settings(entry: dict, eval_cfg: dict) -> dict:
+    """The part of the ``evaluate`` config one tracker's jobs depend on (their Snakemake params:
+    adding a tracker or changing another's settings must not rerun this one): the protocol
+    settings, plus the iterations and device of a deep tracker or the section of its kind."""
+    out = {"reset_every": eval_cfg["reset_every"], "failure": dict(eval_cfg["failure"])}
+    if entry["kind"] == "deep":
+        out.update(iterations=eval_cfg["iterations"], device=eval_cfg["device"])
+    elif entry["kind"] in ("icp", "tan2015"):
+        out[entry["kind"]] = dict(eval_cfg[entry["kind"]])
+    return out
 
 
 def make_tracker(entry: dict, obj: str, mesh_path, width_m: float, eval_cfg: dict, model_dir=None,
@@ -468,16 +477,18 @@ def make_tracker(entry: dict, obj: str, mesh_path, width_m: float, eval_cfg: dic
     """The tracker of one :func:`tracker_plan` entry for object ``obj``."""
     kind = entry["kind"]
     if kind == "deep":
+        from .training import select_device
+
         return DeepTracker(model_dir, mesh_path, width_m, iterations=eval_cfg["iterations"],
-                           device=resolve_device(eval_cfg["device"]), name=entry["name"])
+                           device=select_device(eval_cfg["device"]), name=entry["name"])
     if kind == "icp":
         c = eval_cfg["icp"]
-        return ICPTracker(mesh_path, width_m, crop_px=c["crop_px"], max_dist_m=c["max_dist_mm"] / 1000.0,
+        return ICPTracker(mesh_path, width_m, crop_px=c["crop_px"], max_dist_m=mm_to_m(c["max_dist_mm"]),
                           n_iter=c["n_iter"])
     if kind == "tan2015":
         c = eval_cfg["tan2015"]
         return RandomForestTracker(mesh_path, width_m, grid=c["grid"], crop_px=c["crop_px"], iterations=c["iterations"],
-                                   dt_m=c["dt_mm"] / 1000.0, dr_deg=c["dr_deg"], n_train=c["n_train"],
+                                   dt_m=mm_to_m(c["dt_mm"]), dr_deg=c["dr_deg"], n_train=c["n_train"],
                                    n_trees=c["n_trees"], seed=seed, threads=threads)
     if kind in BUILTIN:
         return BUILTIN[kind]()
@@ -500,8 +511,8 @@ def track_sequences(tracker: Tracker, stores, out_paths, eval_cfg: dict, log=Non
         seq = open_sequence(store)
         sp = parse_sequence(seq.name)
         protocol = protocol_for(sp["scenario"], sp["params"])
-        res = run_protocol(tracker, sequence_frames(seq), seq.poses, seq.valid, protocol,
-                           reset_every=eval_cfg["reset_every"], fail_t_m=f["t_mm"] / 1000.0,
+        res = run_protocol(tracker, sequence_frames(seq, tracker.uses_images), seq.poses, seq.valid, protocol,
+                           reset_every=eval_cfg["reset_every"], fail_t_m=mm_to_m(f["t_mm"]),
                            fail_r_deg=f["r_deg"], fail_frames=f["frames"])
         meta = {**tracker.metadata(), "protocol": protocol, "object": seq.object, "sequence": seq.name}
         write_predictions(out, res, seq.timestamps, meta)
@@ -558,7 +569,7 @@ def import_release_predictions(csv_path, seq, eval_cfg: dict) -> dict:
     reset[ok] = (translation_error_m(pose[ok], seq.poses[ok]) < 1e-6) & \
                 (np.deg2rad(rotation_error_deg(pose[ok], seq.poses[ok])) < 1e-6)
     f = eval_cfg["failure"]
-    failure = count_failures(pose, seq.poses, seq.valid, reset, f["t_mm"] / 1000.0, f["r_deg"], f["frames"])
+    failure = count_failures(pose, seq.poses, seq.valid, reset, mm_to_m(f["t_mm"]), f["r_deg"], f["frames"])
     return {"pose": pose, "reset": reset, "failure": failure, "time_s": np.full(len(seq), np.nan)}
 
 

@@ -23,12 +23,16 @@ done
 trap 'bash "$ROOT/scripts/slurm_cluster.sh" stop' EXIT
 bash "$ROOT/scripts/slurm_cluster.sh" start
 
+# the local run fills the CPU the SLURM run leaves idle while it waits on the queue
 t0=$(date +%s)
-(cd "$WORK/local" && timeout -s INT -k 30 1200 snakemake --cores 2 --configfile $CFG > run.log 2>&1) \
-  || { tail -40 "$WORK/local/run.log"; echo "test_slurm: the local run failed"; exit 1; }
-t1=$(date +%s)
-(cd "$WORK/slurm" && timeout -s INT -k 30 1500 snakemake --profile profiles/slurm --configfile $CFG > run.log 2>&1) \
+(cd "$WORK/local" && timeout -s INT -k 30 1200 snakemake --cores 1 --configfile $CFG > run.log 2>&1; echo $? > rc) &
+local_pid=$!
+(cd "$WORK/slurm" && timeout -s INT -k 30 1500 snakemake --profile profiles/slurm \
+   --seconds-between-status-checks 5 --slurm-init-seconds-before-status-checks 5 --configfile $CFG > run.log 2>&1) \
   || { tail -60 "$WORK/slurm/run.log"; echo "test_slurm: the SLURM run failed"; exit 1; }
+t1=$(date +%s)
+wait $local_pid
+[ "$(cat "$WORK/local/rc")" = 0 ] || { tail -40 "$WORK/local/run.log"; echo "test_slurm: the local run failed"; exit 1; }
 t2=$(date +%s)
 
 submitted=$(grep -c "Job .* has been submitted with SLURM jobid" "$WORK/slurm/run.log" || true)
@@ -45,5 +49,5 @@ for f in table3.csv table3.md table2.csv; do
 done
 (cd "$WORK/slurm" && snakemake -n --configfile $CFG 2>&1 | grep -q "Nothing to be done") \
   || { echo "test_slurm: the SLURM run left work to do"; status=1; }
-echo "test_slurm: local $((t1 - t0)) s, SLURM $((t2 - t1)) s, $submitted jobs submitted to SLURM"
+echo "test_slurm: SLURM run $((t1 - t0)) s, both done after $((t2 - t0)) s, $submitted jobs submitted to SLURM"
 exit $status

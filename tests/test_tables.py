@@ -58,3 +58,11 @@ def test_ground_truth_tracker_table_is_zero_and_static_matches_a_direct_recount(
     assert np.isfinite(t.loc["static", "interaction_mm_(0,12.5]"]) and np.isnan(t.loc["static", "interaction_mm_(12.5,25]"])
     out = render_table(t.reset_index(), "Table 3")
     assert "static" in out["md"] and r"\toprule" in out["tex"] and out["csv"].startswith("tracker,")
+
+
+def test_a_run_without_some_scenarios_gives_nan_cells():
+    rows, _ = run_all(StaticTracker)
+    only = rows[rows.scenario == "interaction"].dropna(axis=1, how="all")
+    t = table3(only).iloc[0]
+    assert np.isnan(t["stability_mm_near"]) and np.isnan(t["occlusion_deg_45"])
+    assert np.isfinite(t["interaction_mm_(0,12.5]"]) and t["failures"] > 0

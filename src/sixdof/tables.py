@@ -83,6 +83,9 @@ def table3(rows: pd.DataFrame, speed_edges_mm=SPEED_EDGES_MM, speed_edges_deg=SP
     """One row per tracker, the paper's Table 3 columns. ``rows`` holds :func:`frame_scores`
     rows with ``tracker``, ``scenario`` and ``sequence`` columns added (:func:`score_sequences`).
     The interaction bins are ``speed_edges_*`` (Table 3: 0-50 mm and 0-75 degrees, 4 bins)."""
+    # a run without some scenario has no column to group its rows by: those cells are NaN
+    rows = rows.assign(**{c: np.nan for c in ("kind", "occlusion_percent", "speed_mm", "speed_deg", "motion")
+                          if c not in rows})
     out = []
     for tracker, g in rows.groupby("tracker", sort=False):
         r = {"tracker": tracker}
@@ -96,12 +99,12 @@ def table3(rows: pd.DataFrame, speed_edges_mm=SPEED_EDGES_MM, speed_edges_deg=SP
             for p in OCCLUSION_LEVELS:
                 v = oc.loc[oc.occlusion_percent == p, unit]
                 r[f"occlusion_{unit}_{p}"] = float(np.median(v)) if len(v) else np.nan
-        it = g[(g.scenario == "interaction") & (g.get("motion") != "hard")]
+        it = g[(g.scenario == "interaction") & (g.motion != "hard")]
         for unit, key, edges in (("mm", "speed_mm", speed_edges_mm), ("deg", "speed_deg", speed_edges_deg)):
             med, _ = binned_medians(it[unit], it[key], edges) if len(it) else (np.full(4, np.nan), None)
-            for k, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
-                r[f"interaction_{unit}_{_bin_names(edges)[k]}"] = med[k]
-        hard = g[(g.scenario == "interaction") & (g.get("motion") == "hard")]
+            for name, m in zip(_bin_names(edges), med):
+                r[f"interaction_{unit}_{name}"] = m
+        hard = g[(g.scenario == "interaction") & (g.motion == "hard")]
         r["failures"] = int(hard.groupby("sequence")["failures"].first().sum()) if len(hard) else 0
         out.append(r)
     return pd.DataFrame(out)

@@ -27,7 +27,9 @@ synth:
   sampler: paper
   dt_mm: 30
   dr_deg: 20
-  threads: 2
+  # one worker per job: a 2-thread job waits for both cores and would run last (the pairs do not
+  # depend on the worker count)
+  threads: 1
 train:
   architecture: garon2018
   width: 0.25

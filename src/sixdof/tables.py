@@ -267,11 +267,9 @@ def write_tables(table3_scores, table2_scores, labels: dict, settings: dict, out
     t3 = table3(rows3)
     check_sanity(t3)
     paths = write_table(render_table3(t3, labels), out_dir / "table3")
-    if table2_scores:
-        t2 = table2(read_scores(table2_scores), settings)
-    else:
-        t2 = pd.DataFrame(columns=["part", "varied", "value", "unit"])
+    rows2 = read_scores(table2_scores) if table2_scores else None
+    t2 = table2(rows2, settings) if rows2 is not None else pd.DataFrame(columns=["part", "varied", "value", "unit"])
     paths += write_table(render_table2(t2), out_dir / "table2")
-    rows_all = pd.concat([rows3, read_scores(table2_scores)] if table2_scores else [rows3], ignore_index=True)
+    rows_all = pd.concat([rows3, rows2] if rows2 is not None else [rows3], ignore_index=True)
     paths += write_table(render_table(speed_table(rows_all, labels), "Time per frame on this machine"), out_dir / "speed")
     return paths

@@ -27,7 +27,7 @@ import numpy as np
 
 from .camera import Intrinsics
 from .geometry import mm_to_m
-from .metrics import rotation_error_deg, translation_error_m
+from .metrics import rotation_error_deg, rotation_error_rad, translation_error_m
 
 PROTOCOLS = ("no_reset", "reset", "failures")
 
@@ -433,7 +433,8 @@ def tracker_plan(eval_cfg: dict, model_plan: dict, benchmark: list) -> dict:
             (left_out,) = [o for o in benchmark if o not in m["objects"]]
             by_role.setdefault("loo", {})[left_out] = model
         elif role == "sweep":
-            name = model.rsplit("_", 1)[0] if model.endswith("_" + m["objects"][0]) else model
+            suffix = "_" + m["objects"][0]  # object ids may hold underscores: strip the whole id
+            name = model[: -len(suffix)] if model.endswith(suffix) else model
             by_role.setdefault(name, {})[m["objects"][0]] = model
     for role in ("specific", "multi", "generic", "loo", "garon2017"):
         if role in by_role:
@@ -533,16 +534,19 @@ def count_failures(pred, gt, gt_valid, reset, fail_t_m: float = 0.03, fail_r_deg
     ``fail_r_deg``, valid ground truth) longer than ``fail_frames``; a reset ends the run, as
     in :func:`run_protocol`."""
     pred, gt = np.asarray(pred, np.float64), np.asarray(gt, np.float64)
+    scored = np.asarray(gt_valid, bool) & np.isfinite(pred[:, 0, 0])
+    lost = np.zeros(len(pred), bool)
+    lost[scored] = (translation_error_m(pred[scored], gt[scored]) > fail_t_m) | \
+                   (rotation_error_deg(pred[scored], gt[scored]) > fail_r_deg)
     failure = np.zeros(len(pred), bool)
     run = 0
-    for i in range(len(pred)):
+    for i in range(len(pred)):  # the run length carries state: a short loop over booleans
         if reset[i]:
             run = 0
             continue
-        if not gt_valid[i] or not np.isfinite(pred[i, 0, 0]):
+        if not scored[i]:
             continue
-        lost = translation_error_m(pred[i], gt[i]) > fail_t_m or rotation_error_deg(pred[i], gt[i]) > fail_r_deg
-        run = run + 1 if lost else 0
+        run = run + 1 if lost[i] else 0
         if run == fail_frames + 1:
             failure[i] = True
     return failure
@@ -567,7 +571,7 @@ def import_release_predictions(csv_path, seq, eval_cfg: dict) -> dict:
     ok = finite & seq.valid
     reset = np.zeros(len(seq), bool)
     reset[ok] = (translation_error_m(pose[ok], seq.poses[ok]) < 1e-6) & \
-                (np.deg2rad(rotation_error_deg(pose[ok], seq.poses[ok])) < 1e-6)
+                (rotation_error_rad(pose[ok], seq.poses[ok]) < 1e-6)
     f = eval_cfg["failure"]
     failure = count_failures(pose, seq.poses, seq.valid, reset, mm_to_m(f["t_mm"]), f["r_deg"], f["frames"])
     return {"pose": pose, "reset": reset, "failure": failure, "time_s": np.full(len(seq), np.nan)}

@@ -38,3 +38,28 @@ def test_unknown_architecture():
         build({"architecture": "resnet", "input_px": 64})
     with pytest.raises(ValueError, match="too small"):
         build({"architecture": "garon2018", "input_px": 16})
+
+
+@pytest.mark.parametrize("arch", ARCHITECTURES)
+def test_batch_norm_folding_keeps_the_outputs(arch):
+    """The trackers' folded copy against the network itself, with non-trivial BN statistics
+    (a few training-mode passes on shifted, scaled inputs)."""
+    from torch import nn
+
+    from sixdof.networks import for_inference
+
+    torch.manual_seed(1)
+    net = build({"architecture": arch, "input_px": 48, "width": 0.25})
+    net.train()
+    with torch.no_grad():
+        for _ in range(3):
+            net(3 * torch.randn(8, 4, 48, 48) + 1, torch.randn(8, 4, 48, 48) - 2)
+    net.eval()
+    folded = for_inference(net)
+    assert not any(isinstance(m, (nn.BatchNorm1d, nn.BatchNorm2d)) for m in folded.modules())
+    assert any(isinstance(m, nn.BatchNorm2d) for m in net.modules())  # the original is untouched
+    xa, xb = torch.randn(2, 4, 48, 48), torch.randn(2, 4, 48, 48)
+    with torch.no_grad():
+        ref, out = net(xa, xb), folded(xa, xb)
+    assert ref.abs().max() > 1e-3
+    torch.testing.assert_close(out, ref, rtol=1e-4, atol=1e-5)

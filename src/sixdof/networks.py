@@ -146,3 +146,29 @@ def build(spec: dict) -> TwoStreamNet:
 
 def n_parameters(net: nn.Module) -> int:
     return sum(p.numel() for p in net.parameters())
+
+
+def for_inference(net: TwoStreamNet) -> TwoStreamNet:
+    """A copy of ``net`` in eval mode with every batch norm folded into the convolution or linear
+    layer before it (BN's running statistics :math:`\\mu, \\sigma^2`, scale :math:`\\gamma`, shift
+    :math:`\\beta`):
+
+    .. math:: W' = W \\frac{\\gamma}{\\sqrt{\\sigma^2 + \\epsilon}}, \\qquad
+              b' = (b - \\mu) \\frac{\\gamma}{\\sqrt{\\sigma^2 + \\epsilon}} + \\beta
+
+    (per output channel). Same outputs up to float rounding (tested), one layer less per block:
+    for the trackers, which run a small network on one crop at a time."""
+    import copy
+
+    from torch.nn.utils.fusion import fuse_conv_bn_eval, fuse_linear_bn_eval
+
+    net = copy.deepcopy(net).eval()
+    for seq in [m for m in net.modules() if isinstance(m, nn.Sequential)]:
+        layers = list(seq.children())
+        for i in range(len(layers) - 1):
+            a, b = layers[i], layers[i + 1]
+            if isinstance(a, nn.Conv2d) and isinstance(b, nn.BatchNorm2d):
+                seq[i], seq[i + 1] = fuse_conv_bn_eval(a, b), nn.Identity()
+            elif isinstance(a, nn.Linear) and isinstance(b, nn.BatchNorm1d):
+                seq[i], seq[i + 1] = fuse_linear_bn_eval(a, b), nn.Identity()
+    return net

@@ -251,13 +251,14 @@ class Renderer:
                 continue
             cols = int(np.ceil(np.sqrt(len(idx))))
             rows = int(np.ceil(len(idx) / cols))
-            G = S + 2 * guard
+            g = guard if len(idx) > 1 else 0  # a tile alone has no neighbour to spill onto
+            G = S + 2 * g
             fa = float(np.median([crops[i].fx for i in idx]))
             atlas = Intrinsics(fa, fa, -0.5, -0.5, cols * G, rows * G)  # _set_camera adds the half pixel
             mats, offs = [], []
             for j, i in enumerate(idx):
                 c = crops[i]
-                ox, oy = (j % cols) * G + guard, (j // cols) * G + guard
+                ox, oy = (j % cols) * G + g, (j // cols) * G + g
                 A = np.eye(4)
                 A[0, 0], A[1, 1] = c.fx / fa, c.fy / fa
                 A[0, 2], A[1, 2] = (c.cx + ox + 0.5) / fa, (c.cy + oy + 0.5) / fa
@@ -321,13 +322,20 @@ class Renderer:
             else:
                 prim._poses = data
         try:
-            seg, z = r.render(self.scene, flags=pr.RenderFlags.SEG, seg_node_map={inst["node"]: (1, 1, 1)})
-            z = np.ascontiguousarray(z[:intr.height, :intr.width], dtype=np.float32)
-            seg = np.ascontiguousarray(seg[:intr.height, :intr.width, 0])
-            seg[z <= 0] = 0
+            # One mesh, so the mask is where depth was drawn. Without multisampling one flat pass
+            # gives colour and exact depth; with it, the depth comes from the (single-sample)
+            # segmentation pass, as in :meth:`render`.
             color = None
-            if rgb:
+            if not rgb:
+                z = r.render(self.scene, flags=pr.RenderFlags.DEPTH_ONLY)
+            elif self.msaa:
+                _, z = r.render(self.scene, flags=pr.RenderFlags.SEG, seg_node_map={inst["node"]: (1, 1, 1)})
                 color, _ = r.render(self.scene, flags=pr.RenderFlags.FLAT)
+            else:
+                color, z = r.render(self.scene, flags=pr.RenderFlags.FLAT)
+            z = np.ascontiguousarray(z[:intr.height, :intr.width], dtype=np.float32)
+            seg = (z > 0).astype(np.uint8)
+            if color is not None:
                 color = np.ascontiguousarray(color[:intr.height, :intr.width, :3])
         finally:
             inst["mesh"].is_visible = False
@@ -337,12 +345,19 @@ class Renderer:
         self._renderer.delete()
 
 
-def get_renderer(msaa: bool = True) -> Renderer:
+def get_renderer(msaa: bool = True, raster_threads: int | None = None) -> Renderer:
     """The process's renderer (created on first use). ``msaa=False`` (training pairs, trackers:
     small crops where the 4x multisampled colour pass costs more than the draw) holds for the
-    whole process; asking for the other setting later is an error."""
+    whole process; asking for the other setting later is an error.
+
+    ``raster_threads`` sets the rasteriser threads of Mesa's CPU driver (llvmpipe's
+    ``LP_NUM_THREADS``; 0 rasterises in the calling thread) when the renderer is created, unless the
+    environment already sets it; GPU drivers ignore it. A tracker draws one 48 px crop at a time
+    while another job holds the other core: there is nothing to split across threads."""
     global _RENDERER
     if _RENDERER is None:
+        if raster_threads is not None:
+            os.environ.setdefault("LP_NUM_THREADS", str(int(raster_threads)))
         _RENDERER = Renderer(msaa=msaa)
         atexit.register(_close_renderer)
     elif _RENDERER.msaa != msaa:

@@ -174,10 +174,11 @@ def run_protocol(tracker: Tracker, frames, gt_poses, gt_valid, protocol: str, re
 
 # ------------------------------------------------------------------ render-and-compare trackers
 def _crop_renderer():
-    """The process's renderer; a tracking process makes it without MSAA, as the pair generator."""
+    """The process's renderer; a tracking process makes it without MSAA, as the pair generator,
+    and rasterises its one small crop at a time in the calling thread."""
     from . import render
 
-    return render._RENDERER if render._RENDERER is not None else render.get_renderer(msaa=False)
+    return render._RENDERER if render._RENDERER is not None else render.get_renderer(msaa=False, raster_threads=0)
 
 
 class _ModelCrops:
@@ -197,12 +198,13 @@ class _ModelCrops:
 
         return object_crop_window(pose[:3, 3], self.width_m * (1.0 + self.margin), intr)
 
-    def render(self, pose, intr: Intrinsics):
-        """``(window, crop intrinsics, albedo, depth m, mask)`` of the render at ``pose``."""
+    def render(self, pose, intr: Intrinsics, rgb: bool = True):
+        """``(window, crop intrinsics, albedo or None, depth m, mask)`` of the render at ``pose``;
+        ``rgb=False`` renders depth only."""
         win = self.window(pose, intr)
         crop = intr.cropped(*win, self.S)
-        alb, dep, msk = self.r.render_tiles(self.key, pose[None], [crop])
-        return win, crop, alb[0], dep[0], msk[0]
+        alb, dep, msk = self.r.render_tiles(self.key, pose[None], [crop], rgb=rgb)
+        return win, crop, None if alb is None else alb[0], dep[0], msk[0]
 
     def observed(self, frame: Frame, win):
         """The observed colour and depth (m) in a window (nearest neighbour, zeros outside)."""
@@ -220,7 +222,10 @@ class DeepTracker(Tracker):
     def __init__(self, model_dir, mesh_path, width_m: float, iterations: int = 3, device: str = "cpu", name: str | None = None):
         from .training import load_model
 
-        self.net, self.meta = load_model(model_dir, device)
+        from .networks import for_inference
+
+        net, self.meta = load_model(model_dir, device)
+        self.net = for_inference(net)
         self.device, self.iterations = device, int(iterations)
         self.name = name or f"deep:{model_dir}"
         self.crops = _ModelCrops(_mesh_key(mesh_path), mesh_path, width_m, self.meta["margin"], self.meta["crop_px"])
@@ -254,7 +259,7 @@ class DeepTracker(Tracker):
             batch = {"rgb_a": a[None], "depth_a": da[None], "rgb_b": b[None], "depth_b": db[None],
                      "label": np.zeros((1, 6), np.float32), "dropout": np.zeros(1, np.uint8)}
             xa, xb, _ = to_tensors(batch, self.meta["mean"], self.meta["std"], self.device)
-            with torch.no_grad():
+            with torch.inference_mode():
                 y = self.net(xa, xb).cpu().numpy()[0]
             dt, rv = decode_labels(y, self.meta["dt_m"], np.deg2rad(self.meta["dr_deg"]))
             pose = apply_pose_change(pose, dt, rv)
@@ -286,7 +291,7 @@ class ICPTracker(Tracker):
         from .synth import depth_normals
 
         pose = self.pose
-        win, crop, _, dep, msk = self.crops.render(pose, frame.intrinsics)
+        win, crop, _, dep, msk = self.crops.render(pose, frame.intrinsics, rgb=False)
         if msk.sum() < self.min_points:
             return pose.copy()
         model_cam, pix = depth_to_points(dep, crop)
@@ -386,7 +391,7 @@ class RandomForestTracker(Tracker):
 
         pose = self.pose
         for _ in range(self.iterations):
-            win, crop, _, dep, _ = self.crops.render(pose, frame.intrinsics)
+            win, crop, _, dep, _ = self.crops.render(pose, frame.intrinsics, rgb=False)
             _, d_obs = self.crops.observed(frame, win)
             y = self.forest.predict(self._features(d_obs, dep, pose[2, 3])[None])[0]
             dt, rv = decode_labels(y, self.dt_m, self.dr_rad)

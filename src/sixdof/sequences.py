@@ -220,6 +220,7 @@ class Sequence:
         self.poses = np.asarray(group["poses"][...])
         self.valid = np.asarray(group["valid"][...])
         self.timestamps = np.asarray(group["timestamps"][...])
+        self._arrays = {}
 
     def __len__(self) -> int:
         return int(self.attrs["n_frames"])
@@ -233,8 +234,12 @@ class Sequence:
         return self.attrs.get("sequence", "")
 
     def _read(self, name: str, index):
+        """``name[index]``; an integer reads one frame, a slice a block of frames (cheapest when
+        aligned on ``frames_per_shard``: one shard read and decoded once)."""
         try:
-            return np.asarray(self.group[name][index])
+            if name not in self._arrays:  # opening an array reads and parses its metadata
+                self._arrays[name] = self.group[name]
+            return np.asarray(self._arrays[name][index])
         except Exception as exc:
             raise SequenceFormatError(f"{self.path}: cannot read {name}[{index}] "
                                       f"({type(exc).__name__}: {exc}); the store is damaged") from None

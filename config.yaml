@@ -17,8 +17,9 @@ simulate:
   color_size: [640, 360]
   fps: 30
   vicon_rate_hz: 100
-  # shortened sequences: stability keeps 10 scored frames after the 20 skipped ones
-  durations_s: {stability: 1.0, occlusion: 0.8, interaction: 2.0, objcal: 0.3, depth_target: 0.2, checkerboard: 4.0, pivot: 4.0}
+  # shortened sequences: stability keeps 10 scored frames after the 20 skipped ones; an occlusion
+  # sequence holds two reset windows (18 frames), an interaction one 45 frames
+  durations_s: {stability: 1.0, occlusion: 0.6, interaction: 1.5, objcal: 0.3, depth_target: 0.2, checkerboard: 4.0, pivot: 4.0}
   depth_target_distances_m: [0.6, 0.9, 1.2, 1.5, 1.8]
 synth:
   # sized for 2 CPU cores: small crops, a few thousand pairs per object (the paper: 150 px, 200k)

@@ -34,9 +34,11 @@ synth:
 train:
   architecture: garon2018
   width: 0.25
-  epochs: 4
+  # 3 epochs of at most 1200 pairs, multi-object models included (the paper: 25 epochs, 200k pairs
+  # per object): the run's largest stage after the simulator, held to the 30-minute budget
+  epochs: 3
   batch_size: 64
-  max_pairs_per_epoch: 2000
+  max_pairs_per_epoch: 1200
   threads: 1
 models:
   # Table 2 on one object, Dt and Dr one at a time (the paper: 11 objects, Dt 10-50 mm, Dr 15-35 degrees)

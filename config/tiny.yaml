@@ -27,3 +27,6 @@ train:
   threads: 1
 models:
   sweep: {objects: [lego], dt_mm: [10, 30], dr_deg: [15]}
+evaluate:
+  # a smaller forest for the Tan et al. tracker: its training dominated the tiny run's tracking
+  tan2015: {n_train: 800, n_trees: 12}

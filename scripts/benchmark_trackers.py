@@ -8,7 +8,8 @@ counted; every render, crop and network iteration is).
 - the naive deep tracker: the same model, but each iteration renders the whole colour frame and
   crops it afterwards (how the release's training code makes a crop) instead of rendering the
   crop window directly;
-- the paper-size network (garon2018, width 1, 150 px crops, untrained weights: timing only).
+- the paper-size network (garon2018, width 1, 150 px crops, untrained weights: timing only);
+- the deep tracker's time per iteration, step by step (render, crop and shade, tensors, network).
 
     .venv/bin/python scripts/benchmark_trackers.py --object dragon --sequence interaction_translation \
         --models specific_dragon garon2017_dragon --threads 2 --out results/benchmarks/trackers.json
@@ -30,6 +31,32 @@ def timed(tracker, frames, gt, valid, protocol="reset"):
     res = run_protocol(tracker, frames, gt, valid, protocol)
     t = res["time_s"][~res["reset"] & np.isfinite(res["pose"][:, 0, 0])]
     return {"frames": int(len(t)), "median_ms": 1000 * float(np.median(t)), "fps": float(1.0 / np.median(t))}
+
+
+def deep_breakdown(tracker, frames, gt):
+    """Median ms per iteration of each step of the deep tracker, at the previous frame's true pose."""
+    import torch
+
+    from sixdof.training import to_tensors
+
+    steps = {"render": [], "crop_and_shade": [], "to_tensors": [], "network": []}
+    for i in range(1, len(frames)):
+        f, pose = frames[i], gt[i - 1]
+        t0 = time.perf_counter()
+        tracker.crops.render(pose, f.intrinsics)
+        t1 = time.perf_counter()
+        a, da, b, db = tracker.inputs(f, pose)  # renders again, then crops and shades
+        t2 = time.perf_counter()
+        batch = {"rgb_a": a[None], "depth_a": da[None], "rgb_b": b[None], "depth_b": db[None],
+                 "label": np.zeros((1, 6), np.float32), "dropout": np.zeros(1, np.uint8)}
+        xa, xb, _ = to_tensors(batch, tracker.meta["mean"], tracker.meta["std"], tracker.device)
+        t3 = time.perf_counter()
+        with torch.inference_mode():
+            tracker.net(xa, xb)
+        t4 = time.perf_counter()
+        for k, v in zip(steps, (t1 - t0, (t2 - t1) - (t1 - t0), t3 - t2, t4 - t3)):
+            steps[k].append(v)
+    return {k: 1000 * float(np.median(v)) for k, v in steps.items()}
 
 
 def naive_deep(model_dir, mesh, width_m, iterations):
@@ -92,14 +119,16 @@ def main():
     R["static"] = timed(StaticTracker(), frames, gt, valid)
     R["icp"] = timed(ICPTracker(mesh, width), frames, gt, valid)
     t0 = time.perf_counter()
-    rf = RandomForestTracker(mesh, width, threads=a.threads)
+    rf = RandomForestTracker(mesh, width, threads=1)  # as in the run: joblib's threads cost more than one row's prediction
     out["tan2015_training_s"] = time.perf_counter() - t0
     R["tan2015"] = timed(rf, frames, gt, valid)
     for m in a.models:
         d = Path(f"results/models/{m}")
         if d.is_dir():
-            R[f"deep:{m}"] = timed(DeepTracker(d, mesh, width, iterations=a.iterations), frames, gt, valid)
+            deep = DeepTracker(d, mesh, width, iterations=a.iterations)
+            R[f"deep:{m}"] = timed(deep, frames, gt, valid)
             if m == a.models[0]:
+                out["deep_ms_per_iteration"] = deep_breakdown(deep, frames, gt)
                 R[f"naive deep:{m}"] = timed(naive_deep(d, mesh, width, a.iterations), frames, gt, valid)
     with tempfile.TemporaryDirectory() as tmp:
         big = paper_size_model(Path(tmp) / "paper")
@@ -111,6 +140,8 @@ def main():
     for k, v in R.items():
         print(f"{k:52s} {v['median_ms']:9.1f} {v['fps']:7.1f}")
     print(f"Tan et al. forest training: {out['tan2015_training_s']:.1f} s")
+    if "deep_ms_per_iteration" in out:
+        print("deep tracker, ms per iteration:", ", ".join(f"{k} {v:.2f}" for k, v in out["deep_ms_per_iteration"].items()))
 
 
 if __name__ == "__main__":

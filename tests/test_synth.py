@@ -215,3 +215,42 @@ def test_backgrounds_from_a_folder_of_rgbd_frames(tmp_path, rng):
     (tmp_path / "junk.npz").write_bytes(b"nope")
     with pytest.raises(ValueError, match="junk.npz"):
         Backgrounds.load(tmp_path / "junk.npz")
+
+
+_NO_MSAA_TILES = r"""
+import numpy as np, trimesh
+from sixdof.render import get_renderer
+from sixdof.geometry import make_pose
+from sixdof.synth import SYNTH_CAMERA, crop_windows
+from scipy.spatial.transform import Rotation
+
+r = get_renderer(msaa=False, raster_threads=0)
+m = trimesh.creation.box((0.08, 0.05, 0.03))
+r.add_mesh("box", m)
+rng = np.random.default_rng(3)
+T = np.stack([make_pose(Rotation.random(random_state=i).as_matrix(),
+                        [rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(0.4, 1.0)]) for i in range(9)])
+crops = crop_windows(T, 0.1, 0.1, SYNTH_CAMERA, 32)
+alb, dep, msk = r.render_tiles("box", T, crops)                 # one flat pass: colour and depth
+none, dep_only, msk_only = r.render_tiles("box", T, crops, rgb=False)
+assert none is None and np.array_equal(dep_only, dep) and np.array_equal(msk_only, msk)
+for i in range(9):
+    ref = r.render([("box", T[i])], crops[i])                   # depth from the segmentation pass
+    assert np.array_equal(ref.mask > 0, msk[i]), i
+    assert np.abs(ref.depth - dep[i]).max() < 1e-4, i
+    _, d1, m1 = r.render_tiles("box", T[i:i + 1], crops[i:i + 1])   # a lone tile: no guard band
+    assert np.array_equal(m1[0], msk[i]) and np.abs(d1[0] - dep[i]).max() < 1e-4, i
+print("ok")
+"""
+
+
+def test_tiles_without_msaa_render_one_pass_that_matches_the_depth_pass():
+    """The trackers' and pair generator's renderer (no MSAA): colour and depth from one flat pass,
+    depth-only renders, and a lone tile drawn without its guard band, all against
+    :meth:`Renderer.render`'s segmentation-pass depth and mask. In a subprocess: one renderer
+    per process, and this session's has MSAA."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _NO_MSAA_TILES], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0 and out.stdout.strip().endswith("ok"), out.stderr[-2000:]

@@ -219,7 +219,8 @@ class Renderer:
         projection, shifted, while the z-depth is unchanged. All tiles are one instanced draw.
         Tiles are ``2 guard_px`` apart; by default the guard is the largest distance by which an
         object projects beyond its crop (from its convex hull, capped at S), so that no tile can
-        spill onto a neighbour; a tile beyond the cap is drawn alone.
+        spill onto a neighbour; a tile beyond the cap is drawn alone, and a tile drawn alone needs
+        no guard (its atlas is its crop).
 
         Returns ``(albedo (N, S, S, 3) uint8 or None, depth (N, S, S) float32 m, mask (N, S, S)
         bool)``. The colour is the unlit base colour (texture or vertex colours), for shading

@@ -37,8 +37,6 @@ def deep_breakdown(tracker, frames, gt):
     """Median ms per iteration of each step of the deep tracker, at the previous frame's true pose."""
     import torch
 
-    from sixdof.training import to_tensors
-
     steps = {"render": [], "crop_and_shade": [], "to_tensors": [], "network": []}
     for i in range(1, len(frames)):
         f, pose = frames[i], gt[i - 1]
@@ -47,9 +45,7 @@ def deep_breakdown(tracker, frames, gt):
         t1 = time.perf_counter()
         a, da, b, db = tracker.inputs(f, pose)  # renders again, then crops and shades
         t2 = time.perf_counter()
-        batch = {"rgb_a": a[None], "depth_a": da[None], "rgb_b": b[None], "depth_b": db[None],
-                 "label": np.zeros((1, 6), np.float32), "dropout": np.zeros(1, np.uint8)}
-        xa, xb, _ = to_tensors(batch, tracker.meta["mean"], tracker.meta["std"], tracker.device)
+        xa, xb = tracker.tensors(a, da, b, db)
         t3 = time.perf_counter()
         with torch.inference_mode():
             tracker.net(xa, xb)

@@ -226,9 +226,8 @@ class DeepTracker(Tracker):
     (:func:`sixdof.geometry.apply_pose_change`)."""
 
     def __init__(self, model_dir, mesh_path, width_m: float, iterations: int = 3, device: str = "cpu", name: str | None = None):
-        from .training import load_model
-
         from .networks import for_inference
+        from .training import load_model
 
         net, self.meta = load_model(model_dir, device)
         self.net = for_inference(net)
@@ -252,19 +251,24 @@ class DeepTracker(Tracker):
         z = pose[2, 3]
         return shade(alb, dep, crop, **DEFAULT_LIGHT), relative_depth(dep, z), rgb_b, relative_depth(d_b, z)
 
+    def tensors(self, a, da, b, db):
+        """The network's two normalised inputs ``(x_pred, x_obs)`` for one pair of :meth:`inputs`."""
+        from .training import to_tensors
+
+        batch = {"rgb_a": a[None], "depth_a": da[None], "rgb_b": b[None], "depth_b": db[None],
+                 "label": np.zeros((1, 6), np.float32), "dropout": np.zeros(1, np.uint8)}
+        xa, xb, _ = to_tensors(batch, self.meta["mean"], self.meta["std"], self.device)
+        return xa, xb
+
     def track(self, frame):
         import torch
 
         from .geometry import apply_pose_change
         from .synth import decode_labels
-        from .training import to_tensors
 
         pose = self.pose
         for _ in range(self.iterations):
-            a, da, b, db = self.inputs(frame, pose)
-            batch = {"rgb_a": a[None], "depth_a": da[None], "rgb_b": b[None], "depth_b": db[None],
-                     "label": np.zeros((1, 6), np.float32), "dropout": np.zeros(1, np.uint8)}
-            xa, xb, _ = to_tensors(batch, self.meta["mean"], self.meta["std"], self.device)
+            xa, xb = self.tensors(*self.inputs(frame, pose))
             with torch.inference_mode():
                 y = self.net(xa, xb).cpu().numpy()[0]
             dt, rv = decode_labels(y, self.meta["dt_m"], np.deg2rad(self.meta["dr_deg"]))

@@ -82,6 +82,8 @@ rule tables:
         table2_html=report("results/tables/table2.html", category="Tables", caption="../docs/report/table2.rst"),
         speed=multiext("results/tables/speed", ".csv", ".md", ".tex"),
         speed_html=report("results/tables/speed.html", category="Tables", caption="../docs/report/speed.rst"),
+        gt_speeds=multiext("results/tables/speeds", ".csv", ".md", ".tex", ".html"),
+        findings=report("results/tables/findings.md", category="Tables", caption="../docs/report/findings.rst"),
     params:
         labels={t: e["label"] for t, e in TRACKERS.items()},
         settings={t: TRACKERS[t]["setting"] for t in TABLE2_TRACKERS},

@@ -66,3 +66,38 @@ def test_a_run_without_some_scenarios_gives_nan_cells():
     t = table3(only).iloc[0]
     assert np.isnan(t["stability_mm_near"]) and np.isnan(t["occlusion_deg_45"])
     assert np.isfinite(t["interaction_mm_(0,12.5]"]) and t["failures"] > 0
+
+
+def test_failures_are_summed_over_objects_whose_sequences_share_a_name():
+    """Every object has an ``interaction_hard``: the failure column counts each (object, sequence)."""
+    parts, counts = [], []
+    for obj, speed in (("dog", 4.0), ("lego", 6.0)):
+        gt = np.stack([pose_from_rotvec([0, np.deg2rad(speed * i), 0], [0.001 * speed * i, 0, 0.8]) for i in range(60)])
+        valid = np.ones(len(gt), bool)
+        res = run_protocol(StaticTracker(), frames(len(gt)), gt, valid, "failures")
+        counts.append(int(res["failure"].sum()))
+        df = frame_scores(res, gt, valid, "interaction", {"motion": "hard"})
+        df["tracker"], df["scenario"], df["sequence"], df["object"] = "static", "interaction", "interaction_hard", obj
+        parts.append(df)
+    assert min(counts) > 0 and counts[0] != counts[1]
+    t = table3(pd.concat(parts, ignore_index=True)).iloc[0]
+    assert t["failures"] == sum(counts)
+
+
+def test_speed_bins_no_frame_reaches_say_so_and_the_speed_line_is_computed():
+    from sixdof.tables import render_table3, speed_distribution
+
+    rows, _ = run_all(StaticTracker)
+    rows["object"] = "lego"
+    speeds = speed_distribution(rows)
+    full = rows[(rows.scenario == "interaction") & (rows.motion == "full")]
+    row = speeds.set_index("motion").loc["full"]
+    assert row["frames"] == len(full) and np.isclose(row["mm_max"], full["speed_mm"].max())
+    assert np.isclose(row["deg_median"], np.median(full["speed_deg"]))
+    out = render_table3(table3(rows), speeds=speeds)
+    top = full["speed_deg"].max()
+    # every bin above the fastest binned rotation says why it is empty; the CSV keeps it empty
+    assert out["md"].count(f"none: fastest rotation {top:.1f} deg/frame") == 3
+    assert "none: fastest" not in out["csv"]
+    assert "Ground-truth speed of the scored interaction frames, full: median" in out["md"]
+    assert "<td>none: fastest rotation" in out["html"]

@@ -105,7 +105,9 @@ def table3(rows: pd.DataFrame, speed_edges_mm=SPEED_EDGES_MM, speed_edges_deg=SP
             for name, m in zip(_bin_names(edges), med):
                 r[f"interaction_{unit}_{name}"] = m
         hard = g[(g.scenario == "interaction") & (g.motion == "hard")]
-        r["failures"] = int(hard.groupby("sequence")["failures"].first().sum()) if len(hard) else 0
+        # one count per sequence: every object's free-hard sequence has the same name
+        keys = [c for c in ("object", "sequence") if c in hard]
+        r["failures"] = int(hard.groupby(keys)["failures"].first().sum()) if len(hard) else 0
         out.append(r)
     return pd.DataFrame(out)
 
@@ -173,21 +175,81 @@ def speed_table(rows: pd.DataFrame, labels: dict | None = None) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+def speed_distribution(rows: pd.DataFrame) -> pd.DataFrame:
+    """The ground-truth speed of the scored interaction frames, per motion kind: frames, median,
+    95th percentile and maximum in mm/frame and degrees/frame. Each (object, sequence, frame)
+    counts once, whatever the number of trackers scored on it."""
+    cols = ["motion", "frames", "mm_median", "mm_p95", "mm_max", "deg_median", "deg_p95", "deg_max"]
+    if "speed_mm" not in rows or not (rows.scenario == "interaction").any():
+        return pd.DataFrame(columns=cols)
+    it = rows[rows.scenario == "interaction"]
+    it = it.drop_duplicates([c for c in ("object", "sequence", "frame") if c in it])
+    out = []
+    for motion, g in it.groupby("motion", sort=False):
+        r = {"motion": motion, "frames": len(g)}
+        for unit in ("mm", "deg"):
+            v = g[f"speed_{unit}"].to_numpy(np.float64)
+            v = v[np.isfinite(v)]
+            r.update({f"{unit}_median": float(np.median(v)) if len(v) else np.nan,
+                      f"{unit}_p95": float(np.percentile(v, 95)) if len(v) else np.nan,
+                      f"{unit}_max": float(v.max()) if len(v) else np.nan})
+        out.append(r)
+    return pd.DataFrame(out, columns=cols)
+
+
+def speed_line(speeds: pd.DataFrame) -> str:
+    """One sentence giving :func:`speed_distribution` under Table 3."""
+    if not len(speeds):
+        return ""
+    parts = [f"{r.motion}: median {r.mm_median:.1f} / p95 {r.mm_p95:.1f} / max {r.mm_max:.1f} mm and "
+             f"{r.deg_median:.1f} / {r.deg_p95:.1f} / {r.deg_max:.1f} deg per frame ({r.frames} frames)"
+             for r in speeds.itertuples(index=False)]
+    return "Ground-truth speed of the scored interaction frames, " + "; ".join(parts) + "."
+
+
+def _empty_bin_notes(speeds: pd.DataFrame, edges_mm=SPEED_EDGES_MM, edges_deg=SPEED_EDGES_DEG) -> dict:
+    """``{column: note}`` for the interaction speed bins that no scored ground-truth frame of the
+    binned (not free-hard) sequences reaches: the cell says so instead of '-'."""
+    binned = speeds[speeds.motion != "hard"] if len(speeds) else speeds
+    notes = {}
+    for unit, edges, what in (("mm", edges_mm, "translation"), ("deg", edges_deg, "rotation")):
+        top = float(binned[f"{unit}_max"].max()) if len(binned) else np.nan
+        if not np.isfinite(top):
+            continue
+        for name, lo in zip(_bin_names(edges), edges[:-1]):
+            if lo >= top:
+                notes[f"interaction_{unit}_{name}"] = f"none: fastest {what} {top:.1f} {unit}/frame"
+    return notes
+
+
 TABLE3_BLOCKS = (("Stability scenario (mm/frame, degree/frame)", "stability_"),
                  ("Occlusion scenario (mm, degrees)", "occlusion_"),
                  ("Interaction scenario (mm, degrees; speed per frame)", "interaction_"))
 
 
-def render_table3(df: pd.DataFrame, labels: dict | None = None, digits: int = 2) -> dict:
+def render_table3(df: pd.DataFrame, labels: dict | None = None, digits: int = 2,
+                  speeds: pd.DataFrame | None = None) -> dict:
     """Table 3 in the paper's layout: three blocks (stability, occlusion, interaction with the
-    failure count), one row per tracker, as CSV (the whole table), Markdown, LaTeX and HTML."""
+    failure count), one row per tracker, as CSV (the whole table), Markdown, LaTeX and HTML.
+    With ``speeds`` (:func:`speed_distribution`), a speed bin that no ground-truth frame
+    reaches says so in its cells (Markdown, LaTeX, HTML; the CSV keeps it empty), and a line
+    under the interaction block gives the speed distribution per motion kind."""
     shown = df.copy()
     shown.insert(0, "method", [(labels or {}).get(t, t) for t in shown["tracker"]])
+    notes = _empty_bin_notes(speeds) if speeds is not None else {}
     parts = {"md": [], "tex": [], "html": []}
     for title, prefix in TABLE3_BLOCKS:
         cols = [c for c in shown.columns if c.startswith(prefix)] + (["failures"] if prefix == "interaction_" else [])
-        block = shown[["method"] + cols].rename(columns={c: c[len(prefix):] for c in cols if c.startswith(prefix)})
+        block = shown[["method"] + cols].astype(object)
+        for c, note in notes.items():
+            if c in block:
+                block[c] = [note if not (isinstance(v, str) or np.isfinite(v)) else v for v in block[c]]
+        block = block.rename(columns={c: c[len(prefix):] for c in cols if c.startswith(prefix)})
         r = render_table(block, title, digits)
+        if prefix == "interaction_" and speeds is not None and len(speeds):
+            line = speed_line(speeds)
+            r = {"md": r["md"] + "\n" + line + "\n", "tex": r["tex"] + "% " + line + "\n",
+                 "html": r["html"] + f"<p>{line}</p>\n", "csv": r["csv"]}
         for k in parts:
             parts[k].append(r[k])
     return {"csv": shown.to_csv(index=False), "md": "\n".join(parts["md"]), "tex": "\n".join(parts["tex"]),
@@ -208,7 +270,7 @@ def render_table(df: pd.DataFrame, title: str, digits: int = 2) -> dict:
     tex = [r"\begin{tabular}{l" + "r" * (len(cols) - 1) + "}", r"\toprule", " & ".join(esc) + r" \\", r"\midrule"]
     tex += [" & ".join(fmt(v).replace("_", r"\_") for v in row) + r" \\" for row in df.itertuples(index=False)]
     tex += [r"\bottomrule", r"\end{tabular}"]
-    html = f"<h3>{title}</h3>\n" + df.to_html(index=False, na_rep="-", float_format=lambda x: f"{x:.{digits}f}")
+    html = f"<h3>{title}</h3>\n" + df.map(fmt).to_html(index=False)
     return {"csv": df.to_csv(index=False), "md": "\n".join(md) + "\n", "tex": "\n".join(tex) + "\n",
             "html": html + "\n"}
 
@@ -266,10 +328,18 @@ def write_tables(table3_scores, table2_scores, labels: dict, settings: dict, out
     rows3 = read_scores(table3_scores)
     t3 = table3(rows3)
     check_sanity(t3)
-    paths = write_table(render_table3(t3, labels), out_dir / "table3")
+    speeds = speed_distribution(rows3)
+    paths = write_table(render_table3(t3, labels, speeds=speeds), out_dir / "table3")
+    paths += write_table(render_table(speeds, "Ground-truth speed of the scored interaction frames (per frame)"),
+                         out_dir / "speeds")
     rows2 = read_scores(table2_scores) if table2_scores else None
     t2 = table2(rows2, settings) if rows2 is not None else pd.DataFrame(columns=["part", "varied", "value", "unit"])
     paths += write_table(render_table2(t2), out_dir / "table2")
+    from . import atomic
+    from .findings import findings, render_findings
+
+    atomic.write_text(out_dir / "findings.md", render_findings(findings(t3, t2)))
+    paths.append(out_dir / "findings.md")
     rows_all = pd.concat([rows3, rows2] if rows2 is not None else [rows3], ignore_index=True)
     paths += write_table(render_table(speed_table(rows_all, labels), "Time per frame on this machine"), out_dir / "speed")
     return paths

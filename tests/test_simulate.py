@@ -52,7 +52,8 @@ def test_raw_logs_read_back(sim):
 def test_marker_gaps_are_gaps(sim):
     log = vicon.read_vicon_csv(sim / "raw/lego-interaction_hard/vicon.csv")
     m = np.stack(list(log.subject_markers("lego").values()))
-    assert np.isnan(m).any() and np.isfinite(m).mean() > 0.8
+    # random dropouts plus the markers the two hands of the free-hard grip hide from the cameras
+    assert np.isnan(m).any() and np.isfinite(m).mean() > 0.5
 
 
 def test_time_offset_is_applied(sim):
@@ -201,3 +202,100 @@ def test_session_names():
     assert simulate.parse_session("lego-occlusion_h_45")["params"]["occlusion_percent"] == 45
     with pytest.raises(ValueError):
         simulate.parse_session("lego-occlusion_h_50")
+
+
+# ------------------------------------------------------------- scene, hand motion, sensor effects
+def _plane_depth(sensor, normal_cam, point_cam):
+    """True z-depth (m) of an infinite plane through ``point_cam`` with ``normal_cam``, seen by the
+    depth camera: along the ray r = (x, y, 1), s = n.p / n.r and z = s."""
+    n = np.asarray(normal_cam, float) / np.linalg.norm(normal_cam)
+    s = (n @ np.asarray(point_cam, float)) / (sensor.rays @ n)
+    return np.where(s > 0, s, 0.0).astype(np.float32)
+
+
+@pytest.mark.parametrize("tilt_deg", [0.0, 20.0, 35.0])
+def test_a_flat_wall_has_no_holes_beyond_the_sensor_model(tilt_deg):
+    """A plane at 0.7-4.3 m, tilted up to 35 degrees, comes back complete where the ray meets it
+    under the grazing-angle onset (72 degrees): no flying pixels, no dropouts, no marker
+    artefacts. Beyond the onset the model drops pixels, as it says."""
+    rig = simulate.make_rig(3, (320, 180))
+    sensor = simulate.DepthSensor(rig)
+    t = np.deg2rad(tilt_deg)
+    n = np.array([np.sin(t), 0.0, -np.cos(t)])
+    z = _plane_depth(sensor, n, [0.0, 0.0, 1.2])
+    measured = rig.depth_scale * z + rig.depth_offset_m
+    incidence = np.rad2deg(np.arccos(np.abs(sensor.rays @ n) / np.linalg.norm(sensor.rays, axis=-1)))
+    d_mm, patches = sensor.measure(z, np.zeros((0, 3)), 0.0015, np.random.default_rng(1))
+    inside = (measured > 0.55) & (measured < 4.3) & (incidence < rig.sensor["grazing_start_deg"] - 0.5)
+    assert inside.mean() > 0.8 and patches == []
+    assert (d_mm[inside] == 0).sum() == 0
+
+
+def test_the_sensor_range_is_the_only_cut_on_a_wall():
+    """The triangular holes of the old contact sheets: two walls meeting at an edge, beyond the
+    Kinect V2's 4.5 m. Exactly the pixels whose true depth is out of [0.5, 4.5] m are missing."""
+    rig = simulate.make_rig(3, (320, 180))
+    sensor = simulate.DepthSensor(rig)
+    z = _plane_depth(sensor, [0.5, 0.0, -1.0], [0.0, 0.0, 4.2])   # a wall running out of range
+    d_mm, _ = sensor.measure(z, np.zeros((0, 3)), 0.0015, np.random.default_rng(1))
+    measured = rig.depth_scale * z + rig.depth_offset_m
+    out = (measured < 0.5) | (measured > 4.5)
+    assert 0.1 < out.mean() < 0.9
+    # the noise (sigma 25 mm at 4.5 m) may push a pixel near the limit across it: compare 5
+    # sigma away from it
+    clear = np.abs(measured - 4.5) > 0.125
+    assert np.array_equal((d_mm == 0)[clear], out[clear])
+
+
+def test_moving_edges_drop_or_mix_depth():
+    rig = simulate.make_rig(3, (320, 180))
+    sensor = simulate.DepthSensor(rig)
+    wall = np.full(rig.calib.depth.shape, 2.0, np.float32)
+    a, b = wall.copy(), wall.copy()
+    a[:, 100:200] = 1.0              # a box in front, 20 px further right at the end
+    b[:, 120:220] = 1.0
+    d_static, _ = sensor.measure(a, np.zeros((0, 3)), 0.0015, np.random.default_rng(2))
+    d_moving, _ = sensor.measure(a, np.zeros((0, 3)), 0.0015, np.random.default_rng(2), z_span=(a, b))
+    band = np.zeros(a.shape, bool)
+    band[:, 100:120] = band[:, 200:220] = True
+    far = (slice(None), slice(0, 95))
+    assert np.array_equal(d_static[far], d_moving[far])       # untouched away from the edges
+    lost = (d_moving[band] == 0).mean()
+    mixed = d_moving[band][d_moving[band] > 0]
+    assert 0.4 < lost < 0.8                                     # motion_edge_invalid = 0.6
+    assert ((mixed > 1000 + 30) & (mixed < 2000)).mean() > 0.8  # between the two surfaces
+
+
+def test_hand_hides_markers_from_the_vicon():
+    caps = [(np.array([0.0, 0.0, 0.0]), np.array([0.01, 0.0, 0.0]), 0.02, "skin")]
+    T_hand = np.tile(np.eye(4), (1, 1, 1))
+    markers = np.array([[[0.0, 0.0, 1.0], [0.005, 0.0, 0.0], [0.0, 0.5, 1.0]]])   # free, under the hand, facing down
+    normals = np.array([[[0, 0, 1.0], [0, 0, 1.0], [0, 0, -1.0]]])
+    seen = simulate.marker_seen(markers, normals, T_hand, caps)
+    assert seen.tolist() == [[True, False, False]]
+    # a sphere on the line of sight to one camera hides the marker from that camera only
+    cam = simulate.vicon_cameras()[0]
+    c = markers[0, 0] + 0.1 * (cam - markers[0, 0]) / np.linalg.norm(cam - markers[0, 0])
+    caps = [(c, c, 0.03, "skin")]
+    seen = simulate.marker_seen(markers[:, :1], normals[:, :1], T_hand, caps, min_cameras=8)
+    assert not seen[0, 0] and simulate.marker_seen(markers[:, :1], normals[:, :1], T_hand, caps, min_cameras=2)[0, 0]
+
+
+@pytest.mark.parametrize("motion", ["translation", "rotation", "full", "hard"])
+def test_hand_motions_reach_their_peak_speeds(motion, data_dir):
+    """The oscillations are scaled to the speeds of ``INTERACTION_MOTIONS``, checked here by
+    finite differences of the posed object (an independent path from the scaling)."""
+    mesh = meshes.load_mesh(data_dir / "objects/lego/model.ply")
+    spec = simulate.parse_session(f"lego-interaction_{motion}")
+    rig = simulate.make_rig(3, (320, 180))
+    body = simulate.make_object_body("lego", mesh, 3)
+    m = simulate.SessionMotion(spec, rig, body, np.random.default_rng(4), {"interaction": 1.5})
+    t = np.linspace(0, 2.5, 5001)
+    P = m.poses(t)["obj"]
+    v = np.linalg.norm(np.diff(P[:, :3, 3], axis=0), axis=1) / (t[1] - t[0])
+    w = np.rad2deg(g.rotvec_of(np.swapaxes(P[:-1, :3, :3], 1, 2) @ P[1:, :3, :3]))
+    w = np.linalg.norm(w, axis=1) / (t[1] - t[0])
+    prof = simulate.INTERACTION_MOTIONS[motion]
+    assert abs(v.max() - prof["v_mps"]) < 0.02 * prof["v_mps"]
+    assert abs(w.max() - prof["w_dps"]) < 0.02 * prof["w_dps"]
+    assert np.abs(np.diff(v)).max() / (t[1] - t[0]) < 40.0     # under 4 g: a hand, smooth

@@ -10,5 +10,6 @@ with log_to(snakemake.log[0]) as log:
         snakemake.output.contact,
         seed=snakemake.params.seed,
         cfg=snakemake.params.sim,
+        other_meshes=snakemake.params.clutter,
     )
     log.info("%s", summary)

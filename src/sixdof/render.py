@@ -120,13 +120,19 @@ class Renderer:
 
     # ---------------------------------------------------------------------------- meshes
     def add_mesh(self, key: str, mesh, smooth: bool = True) -> None:
-        """Upload a trimesh mesh once under ``key`` (re-adding a key replaces it)."""
+        """Upload a trimesh mesh once under ``key`` (re-adding a key replaces it). ``mesh`` may be
+        a list of meshes drawn as one body, each keeping its own material and texture (a
+        textured room: one texture per wall, repeated UVs kept)."""
         if key in self._nodes:
             self.scene.remove_node(self._nodes.pop(key))
             inst = self._instanced.pop(key, None)
             if inst is not None:
                 self.scene.remove_node(inst["node"])
         pm = self._pr.Mesh.from_trimesh(mesh, smooth=smooth)
+        if isinstance(mesh, (list, tuple)):
+            import trimesh
+
+            mesh = trimesh.Trimesh(np.concatenate([m.vertices for m in mesh]), process=False)
         node = self.scene.add(pm, name=key)
         pm.is_visible = False
         self._nodes[key] = node

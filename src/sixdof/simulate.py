@@ -29,7 +29,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from . import atomic, kinect, scene, vicon
-from .camera import Intrinsics, PinholeToDistorted, depth_m_to_mm, project
+from .camera import PinholeToDistorted, depth_m_to_mm, project
 from .geometry import (compose, fit_rigid, inverse, look_at, m_to_mm, make_pose, mm_to_m, pose_from_rotvec,
                        transform_points)
 from .hashing import derive_seed
@@ -44,6 +44,7 @@ SENSOR_DEFAULTS = {
     "vicon_dropout_start": 0.004,       # per marker and frame
     "vicon_dropout_end": 0.15,
     "vicon_missing_frame": 0.003,       # whole frames lost
+    "vicon_min_cameras": 3,             # cameras that must see a marker to reconstruct it (Nexus default)
     "depth_noise_mm": 0.6,              # sigma = a + b z^2
     "depth_noise_per_m2_mm": 1.2,
     "flying_pixel_prob": 0.35,
@@ -55,6 +56,11 @@ SENSOR_DEFAULTS = {
     "marker_spike_sigma_mm": 250.0,
     "marker_hole_prob": 0.25,           # share of patch pixels lost
     "color_noise": 2.0,                 # sigma, 8-bit levels
+    "color_exposure_ms": 10.0,          # colour exposure (motion blur); the Kinect V2 sets it itself,
+                                        # up to 33 ms at 30 fps (longer in low light, at 15 fps)
+    "depth_integration_ms": 12.0,       # span of the phase images of one depth frame (assumed)
+    "motion_edge_step_m": 0.03,         # depth change during it that marks a moving edge
+    "motion_edge_invalid": 0.6,         # share of moving-edge pixels the sensor drops
     "timestamp_jitter_ms": 0.3,
     "capture_jitter_ms": 0.5,
 }
@@ -155,6 +161,7 @@ class ObjectBody:
     mesh: object
     markers_obj: np.ndarray
     T_obj_to_objm: np.ndarray
+    normals_obj: np.ndarray | None = None   # outward surface normal under each marker (obj)
 
     @property
     def markers_objm(self) -> np.ndarray:
@@ -163,24 +170,65 @@ class ObjectBody:
 
 def make_object_body(object_id: str, mesh, seed: int, n_markers: int = 7, marker_diameter_m: float = 0.003) -> ObjectBody:
     rng = np.random.default_rng(derive_seed(seed, "markers", object_id))
-    centres, _, _ = scene.marker_layout(mesh, n_markers, rng, marker_diameter_m / 2)
+    centres, _, normals = scene.marker_layout(mesh, n_markers, rng, marker_diameter_m / 2)
     R = Rotation.random(rng=rng).as_matrix()  # the subject's axes: the world's when it was created
     c = centres.mean(axis=0)
-    return ObjectBody(object_id, mesh, centres, make_pose(R, -R @ c))
+    return ObjectBody(object_id, mesh, centres, make_pose(R, -R @ c), normals)
 
 
 # ----------------------------------------------------------------------------------- motions
-def _smooth_path(rng, t, amp, freq_hz, k=3):
-    """(N, D) sum of ``k`` sinusoids per axis, zero at t = 0, with random frequencies around
-    ``freq_hz`` and amplitudes ``amp`` (D,)."""
-    amp = np.asarray(amp, dtype=np.float64)
-    out = np.zeros((len(t), len(amp)))
-    for d in range(len(amp)):
-        for _ in range(k):
-            f = freq_hz * rng.uniform(0.6, 1.4)
-            ph = rng.uniform(0, 2 * np.pi)
-            out[:, d] += amp[d] / k * (np.sin(2 * np.pi * f * t + ph) - np.sin(ph))
+# Hand motion of the interaction sequences. Each kind oscillates about a rest pose with smooth
+# sinusoids (continuous acceleration); peak speeds are set, the amplitudes follow from them:
+# ``v_mps`` peak translation speed of the object's centre (m/s), ``w_dps`` peak angular speed
+# (deg/s), ``f_hz`` the main frequency. At 30 fps, 1.5 m/s is 50 mm/frame and 600 deg/s
+# 20 deg/frame. Human references: hand translation in fast reaching and shaking reaches
+# 1.5-2 m/s with 1-3 g; wrist pronation-supination peaks near 1000 deg/s. ``curl`` closes the
+# grip (the fingers cross the side facing the camera), ``reach_m`` lengthens the fingers, ``hands``
+# 2 adds the other hand on the far side (free-hard: shaken with both hands).
+INTERACTION_MOTIONS = {
+    "translation": {"v_mps": 1.55, "w_dps": 60.0, "f_hz": 1.8, "curl": 0.8, "reach_m": 0.0},
+    "rotation": {"v_mps": 0.12, "w_dps": 680.0, "f_hz": 1.6, "curl": 0.8, "reach_m": 0.0},
+    "full": {"v_mps": 1.1, "w_dps": 450.0, "f_hz": 1.4, "curl": 0.8, "reach_m": 0.0},
+    "hard": {"v_mps": 1.75, "w_dps": 900.0, "f_hz": 2.2, "curl": 1.0, "reach_m": 0.03, "hands": 2},
+}
+
+
+ROT_RATIOS = (1.0, 1.23, 0.81)
+
+
+def _oscillation(t, axes, omega, phases, ratios=(1.0, 1.37, 0.71)):
+    """(N, 3): ``sum_k axes[k] * (sin(ratios[k] omega t + phases[k]) - sin(phases[k]))``, zero at
+    t = 0; ``axes`` (3, 3) holds one amplitude vector per term."""
+    t = np.asarray(t, dtype=np.float64)[:, None]
+    out = np.zeros((t.shape[0], 3))
+    for a, r, ph in zip(axes, ratios, phases):
+        out += np.asarray(a)[None] * (np.sin(r * omega * t + ph) - np.sin(ph))
     return out
+
+
+def _peak_rate(f, duration_s: float, n: int = 4000, angular: bool = False) -> float:
+    """Largest speed of ``f(t)`` (translations (N, 3) in m, or rotation vectors in rad) over
+    [0, duration], from finite differences on ``n`` samples (m/s or rad/s)."""
+    t = np.linspace(0.0, duration_s, n)
+    x = f(t)
+    dt = t[1] - t[0]
+    if angular:
+        R = Rotation.from_rotvec(x)
+        return float(np.max((R[1:] * R[:-1].inv()).magnitude()) / dt)
+    return float(np.max(np.linalg.norm(np.diff(x, axis=0), axis=1)) / dt)
+
+
+def _other_key(object_id: str) -> str:
+    """The renderer's key of an "other" mesh (clutter, distractors)."""
+    return f"other_{object_id}"
+
+
+def _dist_to_segment(p, a, b) -> float:
+    """Distance from point ``p`` to the segment [a, b] (any dimension)."""
+    p, a, b = (np.asarray(x, dtype=np.float64) for x in (p, a, b))
+    ab = b - a
+    u = 0.0 if not ab.any() else float(np.clip((p - a) @ ab / (ab @ ab), 0.0, 1.0))
+    return float(np.linalg.norm(p - a - u * ab))
 
 
 def _resting_pose(mesh, rng, xy, z_base):
@@ -198,12 +246,37 @@ class SessionMotion:
     ``target``, and ``probe_tip`` / ``probe_marker`` (positions, translation only).
     """
 
-    def __init__(self, spec: dict, rig: Rig, body: ObjectBody | None, rng: np.random.Generator, durations: dict):
+    def __init__(self, spec: dict, rig: Rig, body: ObjectBody | None, rng: np.random.Generator, durations: dict,
+                 others: dict | None = None, n_clutter: int = 0):
         self.spec, self.rig, self.body, self.rng = spec, rig, body, rng
         kind = spec["kind"]
         self.windows = [(0.0, durations.get(kind if kind != "sequence" else spec["scenario"], 1.0))]
         self.static = {}
+        self.mesh_keys = {}      # body -> the renderer's mesh keys drawn at its pose (default: its name)
+        # the "other" meshes, in a per-session order: distractors first, then table clutter
+        ids = sorted(others or {})
+        self.others = {i: others[i] for i in (rng.permutation(ids).tolist() if ids else [])}
+        self.n_clutter = n_clutter
+        self.hand_mesh = self.hand_capsules = None
         getattr(self, f"_setup_{kind}")(durations)
+
+    def _add_clutter(self, keep_out, skip: int = 0):
+        """Up to ``n_clutter`` "other" meshes resting on the table, apart from each other and out
+        of ``keep_out``, a list of ``(a (2,), b (2,), radius)`` table-plane segments to keep free
+        (the object's place and its line of sight to the camera). Rejection sampling."""
+        rng, placed = self.rng, []
+        for k, (oid, mesh) in enumerate(list(self.others.items())[skip:skip + self.n_clutter]):
+            r_fp = 0.5 * float(np.linalg.norm(mesh.extents[:2]))
+            for _ in range(60):
+                xy = np.array([rng.uniform(-0.62 + r_fp, 0.62 - r_fp), rng.uniform(-0.38 + r_fp, 0.4 - r_fp)])
+                if any(_dist_to_segment(xy, a, b) < rad + r_fp for a, b, rad in keep_out):
+                    continue
+                if any(np.linalg.norm(xy - q) < r_fp + rq + 0.02 for q, rq in placed):
+                    continue
+                placed.append((xy, r_fp))
+                self.static[f"clutter_{k}"] = _resting_pose(mesh, rng, xy, scene.TABLE_TOP_Z_M)
+                self.mesh_keys[f"clutter_{k}"] = [_other_key(oid)]
+                break
 
     # each _setup_ fills self.static (constant bodies), self.windows (recorded time spans) and self._dyn
     def _setup_pivot(self, d):
@@ -243,9 +316,9 @@ class SessionMotion:
             target = np.array([rng.uniform(-0.4, 0.4), rng.uniform(0.0, 0.8), scene.TABLE_TOP_Z_M + rng.uniform(0.0, 0.4)])
             eye = target + dist * np.array([np.sin(az) * np.cos(el), -np.cos(az) * np.cos(el), np.sin(el)])
             self.views.append(look_at(eye, target))
-        for k in range(2):
-            self.static[f"distractor_{k}"] = make_pose(t_m=[rng.uniform(-0.4, 0.4), rng.uniform(0.0, 0.6), scene.TABLE_TOP_Z_M])
-        self.static["turntable"] = make_pose(t_m=[rng.uniform(-0.3, 0.3), rng.uniform(0.2, 0.6), scene.TABLE_TOP_Z_M + 0.03])
+        tt = np.array([rng.uniform(-0.3, 0.3), rng.uniform(0.0, 0.2)])
+        self.static["turntable"] = make_pose(t_m=[tt[0], tt[1], scene.TABLE_TOP_Z_M + 0.03])
+        self._add_clutter([(tt, tt, 0.22)])
 
     def _setup_objcal(self, d):
         hold = d.get("objcal", 0.5)
@@ -266,14 +339,34 @@ class SessionMotion:
             eye = c + p["distance_m"] * np.array([np.sin(az) * np.cos(el), -np.cos(az) * np.cos(el), np.sin(el)])
             self.static["knt"] = look_at(eye, c)
             self.static["obj"] = self.T_obj
+            lateral = np.cross(eye - c, [0, 0, 1.0])
+            lateral /= np.linalg.norm(lateral)
             if p["distractors"]:
-                w = float(mesh.extents.max())
-                for k, (frac, side) in enumerate(((0.35, -1), (0.5, 1))):
-                    base = c + frac * (eye - c)
-                    lateral = np.cross(eye - c, [0, 0, 1.0])
-                    lateral /= np.linalg.norm(lateral)
-                    pos = base + side * lateral * (1 - frac) * 0.35 * w  # overlaps the object's side
-                    self.static[f"distractor_{k}"] = make_pose(t_m=[pos[0], pos[1], scene.TABLE_TOP_Z_M])
+                # in front of the object, overlapping one side each, 0.55 m or more from the camera
+                # (the Kinect V2 measures no depth closer than 0.5 m): an "other" object standing
+                # on the table and a hand resting on it, fingers towards the object
+                # each hides about a third of the object's width from its side, seen from the camera:
+                # its inner edge lies 0.3 r from the line of sight to the object's centre (r: the
+                # object's half-width across that line), scaled to the occluder's distance
+                r_o = float(np.abs((mesh.vertices @ self.T_obj[:3, :3].T)[:, :2] @ lateral[:2]).max())
+                others = list(self.others.items())
+                if others:
+                    oid, om = others[0]
+                    frac = 0.22
+                    T_d = _resting_pose(om, rng, (0.0, 0.0), scene.TABLE_TOP_Z_M)
+                    r_d = float(np.abs((om.vertices @ T_d[:3, :3].T)[:, :2] @ lateral[:2]).max())
+                    pos = c + frac * (eye - c) - lateral * (r_d + 0.3 * r_o * (1 - frac))
+                    T_d[:2, 3] += pos[:2]
+                    self.static["distractor_0"] = T_d
+                    self.mesh_keys["distractor_0"] = [_other_key(oid)]
+                frac, finger_m = 0.3, 0.14  # the fingertips lie 0.14 m from the palm's centre
+                pos = c + frac * (eye - c) + lateral * (finger_m - 0.3 * r_o * (1 - frac))
+                yaw = np.arctan2(-lateral[1], -lateral[0])  # fingers (+x) across, the forearm out of view
+                R_rest = Rotation.from_euler("ZX", [yaw, np.pi]).as_matrix()  # palm down
+                self.static["hand_rest"] = make_pose(R_rest, [pos[0], pos[1], scene.TABLE_TOP_Z_M + 0.05])
+            to_cam = (eye - c)[:2]
+            self._add_clutter([(c[:2], c[:2] + 1.5 * to_cam, 0.12 + 0.5 * float(mesh.extents.max()))],
+                              skip=1 if p["distractors"] else 0)
         elif sc == "occlusion":
             top = np.array([0.0, 0.1, scene.TABLE_TOP_Z_M + 0.03])
             self.static["turntable"] = make_pose(t_m=top)
@@ -306,19 +399,47 @@ class SessionMotion:
                     edge = (w / 2 - pct / 100 * w) * z_pan / z_obj
                     local = [0.0, edge + ph / 2, z_pan]
                 self.static["panel"] = compose(K, make_pose(np.eye(3), local))
+            self._add_clutter([(top[:2], top[:2] + 1.5 * (eye - top)[:2], 0.3)])
         else:  # interaction
-            motion = p["motion"]
+            prof = INTERACTION_MOTIONS[p["motion"]]
             c0 = np.array([0.0, 0.15, 1.05])
-            self.static["knt"] = look_at([0.05, -0.75, 1.2], c0)
+            K = look_at([0.05, -0.75, 1.2], c0)
+            self.static["knt"] = K
             self.R0 = Rotation.random(rng=rng).as_matrix()
-            amp_t, amp_r, f = {"translation": (0.10, 0.0, 0.35), "rotation": (0.01, 50.0, 0.3),
-                               "full": (0.08, 35.0, 0.3), "hard": (0.12, 55.0, 1.0)}[motion]
-            self.c0, self.amp_t, self.amp_r, self.f = c0, amp_t, np.deg2rad(amp_r), f
-            self.path_seed = int(rng.integers(2**31))
+            self.c0 = c0
+            # translation: mostly across the image, less up-down and in depth (camera axes)
+            axes_t = K[:3, :3] @ np.diag([1.0, 0.45, 0.3])
+            phases_t, phases_r = rng.uniform(0, 2 * np.pi, 3), rng.uniform(0, 2 * np.pi, 3)
+            # rotation: mostly about the forearm (pronation-supination, the wrist's widest range),
+            # less about the two other axes of the wrist (flexion, deviation); random signs
+            forearm = np.array([0.0, 1.0, -0.15]) / np.hypot(1.0, 0.15)
+            flex = np.array([1.0, 0.0, 0.0])
+            axes_r = np.array([forearm, 0.6 * flex, 0.4 * np.cross(forearm, flex)]) * rng.choice([-1, 1], (3, 1))
+            self.omega = 2 * np.pi * prof["f_hz"]
+            dur = d.get("interaction", 1.0) + 1.0
+            self.axes_t = axes_t.T / _peak_rate(lambda t: _oscillation(t, axes_t.T, self.omega, phases_t), dur) * prof["v_mps"]
+            self.phases_t, self.phases_r = phases_t, phases_r
+            scale = np.deg2rad(prof["w_dps"])
+            self.axes_r = axes_r
+            for _ in range(4):  # the rotation rate is not linear in the amplitude: iterate
+                peak = _peak_rate(lambda t: _oscillation(t, self.axes_r, self.omega, phases_r, ROT_RATIOS), dur,
+                                  angular=True)
+                self.axes_r = self.axes_r * (scale / peak)
+            # the hand grips the object from below, fingers curling up the side facing the camera
             T0 = make_pose(self.R0, c0)
-            low = (mesh.vertices @ self.R0.T)[:, 2].min()
-            T_hand0 = make_pose(Rotation.from_euler("z", 90, degrees=True).as_matrix(), c0 + [0, 0.0, low - 0.018])
-            self.T_hand_to_obj = inverse(T0) @ T_hand0
+            v0 = mesh.vertices @ self.R0.T
+            low, front = v0[:, 2].min(), v0[:, 1].min()
+            self.hand_mesh = scene.hand(prof["curl"], prof["reach_m"])
+            self.hand_capsules = scene.hand_capsules(prof["curl"], prof["reach_m"])
+            R_hand = np.column_stack([[0, -1.0, 0], [1.0, 0, 0], [0, 0, 1.0]])  # x -> -y (camera), z up
+            palm = c0 + [0.0, min(0.0, front + 0.05), low - 0.016]
+            self.T_hand_to_obj = inverse(T0) @ make_pose(R_hand, palm)
+            if prof.get("hands", 1) == 2:  # the other hand grips the far side: the first one turned half a turn
+                half = make_pose(t_m=c0) @ make_pose(Rotation.from_euler("z", 180, degrees=True).as_matrix()) \
+                    @ make_pose(t_m=-c0)
+                self.T_hand2_to_obj = inverse(T0) @ half @ make_pose(R_hand, palm)
+            eye = K[:3, 3]
+            self._add_clutter([(c0[:2], c0[:2] + 1.5 * (eye - c0)[:2], 0.25)])
 
     def poses(self, t) -> dict:
         t = np.atleast_1d(np.asarray(t, dtype=np.float64))
@@ -354,12 +475,13 @@ class SessionMotion:
             out["turntable"] = make_pose(Rz, np.repeat(T_tt[None, :3, 3], n, 0))
             out["obj"] = compose(out["turntable"], np.repeat(self.T_rest[None], n, 0))
         elif self.spec["scenario"] == "interaction":
-            rng = np.random.default_rng(self.path_seed)
-            dt = _smooth_path(rng, t, [self.amp_t] * 3, self.f)
-            dr = _smooth_path(rng, t, [self.amp_r] * 3, self.f)
+            dt = _oscillation(t, self.axes_t, self.omega, self.phases_t)
+            dr = _oscillation(t, self.axes_r, self.omega, self.phases_r, ROT_RATIOS)
             R = Rotation.from_rotvec(dr).as_matrix() @ self.R0
             out["obj"] = make_pose(R, self.c0 + dt)
             out["hand"] = compose(out["obj"], np.repeat(self.T_hand_to_obj[None], n, 0))
+            if hasattr(self, "T_hand2_to_obj"):
+                out["hand2"] = compose(out["obj"], np.repeat(self.T_hand2_to_obj[None], n, 0))
         return out
 
     def _piecewise(self, t, poses):
@@ -392,6 +514,50 @@ def _dropouts(rng, n_frames, n_markers, p_start, p_end):
     return out
 
 
+def vicon_cameras() -> np.ndarray:
+    """(8, 3) positions (m, world) of the Vicon MX-T40 cameras: the four corners and the middle of
+    each wall of the 6 x 6 m room, 2.6 m high, all aimed at the capture volume over the table."""
+    xy = [(-2.8, -2.8), (0.0, -2.9), (2.8, -2.8), (2.9, 0.0), (2.8, 2.8), (0.0, 2.9), (-2.8, 2.8), (-2.9, 0.0)]
+    return np.array([[x, y, 2.6] for x, y in xy])
+
+
+def marker_seen(markers, normals, T_hand, hand_capsules, min_cameras: int = 3,
+                min_elevation_deg: float = 10.0) -> np.ndarray:
+    """(N, M) bool: marker m of frame n is reconstructed by the Vicon, i.e. at least
+    ``min_cameras`` cameras (:func:`vicon_cameras`) see it. A camera sees a marker when
+
+    - the marker faces it: the angle between the surface normal under the marker and the
+      direction to the camera is under ``90 - min_elevation_deg`` degrees (the object's own body
+      hides the rest of the sphere), and
+    - no sphere of the hands (``hand_capsules`` covered by :func:`sixdof.scene.capsule_spheres`,
+      posed by ``T_hand`` (N, 4, 4) hand -> world; or lists of both, one per hand) cuts the
+      segment from the marker to the camera: for a sphere (c, r), the distance from c to the
+      segment is under r.
+
+    ``min_cameras`` = 3 is Vicon Nexus's default minimum of cameras to start a trajectory.
+    ``markers``, ``normals``: (N, M, 3), world. Self-occlusion by other parts of the object is
+    not modelled (the facing test stands in for it)."""
+    cams = vicon_cameras()
+    if not isinstance(T_hand, (list, tuple)):
+        T_hand, hand_capsules = [T_hand], [hand_capsules]
+    sph, radii = [], []
+    for T, caps in zip(T_hand, hand_capsules):
+        c, r = scene.capsule_spheres(caps)
+        sph.append(np.einsum("nij,sj->nsi", T[:, :3, :3], c) + T[:, None, :3, 3])
+        radii.append(r)
+    sph, radii = np.concatenate(sph, axis=1), np.concatenate(radii)                          # (N, S, 3)
+    d = cams[None, None] - markers[:, :, None]                                               # (N, M, C, 3)
+    L = np.linalg.norm(d, axis=-1)
+    u = d / L[..., None]
+    facing = np.einsum("nmi,nmci->nmc", normals, u) > np.sin(np.deg2rad(min_elevation_deg))
+    rel = sph[:, None, None] - markers[:, :, None, None]                                     # (N, M, 1, S, 3)
+    along = np.clip(np.einsum("nmcsi,nmci->nmcs", np.broadcast_to(rel, rel.shape[:2] + (len(cams),) + rel.shape[3:]),
+                              u), 0.0, L[..., None])
+    closest = rel - along[..., None] * u[:, :, :, None]
+    blocked = (np.linalg.norm(closest, axis=-1) < radii).any(axis=-1)                       # (N, M, C)
+    return (facing & ~blocked).sum(axis=-1) >= min_cameras
+
+
 def simulate_vicon(rig: Rig, motion: SessionMotion, body: ObjectBody | None, t0_phys: float, t_end_phys: float,
                    rate_hz: float, rng):
     """Vicon frames covering [t0, t_end]: per subject, noisy marker trajectories with gaps and the
@@ -419,8 +585,13 @@ def simulate_vicon(rig: Rig, motion: SessionMotion, body: ObjectBody | None, t0_
         speed = np.linalg.norm(np.gradient(true, 1.0 / rate_hz, axis=0), axis=-1)
         sigma_m = mm_to_m(_vicon_noise_mm(rig, speed)) / np.sqrt(3)  # per axis
         meas = true + rng.normal(size=true.shape) * sigma_m[..., None]
-        p_start = s["vicon_dropout_start"] * (4 if name == motion.spec.get("object") and "hand" in P else 1)
-        gone = _dropouts(rng, len(t), len(model), p_start, s["vicon_dropout_end"]) | missing[:, None]
+        gone = _dropouts(rng, len(t), len(model), s["vicon_dropout_start"], s["vicon_dropout_end"]) | missing[:, None]
+        if body is not None and name == body.id and "hand" in P and body.normals_obj is not None:
+            # the holding hand hides markers from the Vicon cameras (line of sight, below)
+            normals = np.einsum("nij,mj->nmi", P["obj"][:, :3, :3], body.normals_obj)
+            hands = [h for h in ("hand", "hand2") if h in P]
+            gone |= ~marker_seen(true, normals, [P[h] for h in hands], [motion.hand_capsules] * len(hands),
+                                 min_cameras=int(s["vicon_min_cameras"]))
         meas[gone] = np.nan
         seg = np.full((len(t), 4, 4), np.nan)
         for i in range(len(t)):
@@ -476,9 +647,16 @@ class DepthSensor:
             win[closer] = s_hit[closer]
         return z
 
-    def _sense(self, z, draws):
-        """Bias, distance-dependent noise, flying pixels and grazing-angle dropouts of a true
-        z-depth image (metres), with the random draws given (so two images can share them)."""
+    def _sense(self, z, draws, z_span=None, return_mixed: bool = False):
+        """Bias, distance-dependent noise, flying pixels, grazing-angle dropouts and motion
+        artefacts of a true z-depth image (metres), with the random draws given (so two images
+        can share them). ``z_span``: the true depth at the start and the end of the depth
+        integration (None for a static scene). A pixel whose surface changes during it (an edge
+        moved over it: the two depths differ by more than ``motion_edge_step_m``, or one is
+        empty) mixed the phases of two surfaces: it is dropped with probability
+        ``motion_edge_invalid`` (the Kinect's phase-consistency filter), else it reads a depth
+        between the two, as a flying pixel does. ``return_mixed`` also returns the mask of the
+        pixels that mix two surfaces (flying pixels, moving edges)."""
         s, rig = self.rig.sensor, self.rig
         sigma = mm_to_m(s["depth_noise_mm"] + s["depth_noise_per_m2_mm"] * z ** 2)
         out = np.where(z > 0, rig.depth_scale * z + rig.depth_offset_m + draws["noise"] * sigma, 0.0).astype(np.float32)
@@ -489,6 +667,14 @@ class DepthSensor:
         lo = -cv2.dilate(-np.where(z32 > 0, z32, 10.0).astype(np.float32), k)
         fly = (hi - lo > 0.05) & (z > 0) & (draws["fly"] < s["flying_pixel_prob"])
         out[fly] = (lo + draws["mix"] * (hi - lo))[fly]
+        if z_span is not None:
+            za, zb = (np.asarray(x, np.float32) for x in z_span)
+            moved = ((za > 0) != (zb > 0)) | ((za > 0) & (zb > 0) & (np.abs(za - zb) > s["motion_edge_step_m"]))
+            drop = moved & (draws["fly"] < s["motion_edge_invalid"])
+            mixed = moved & ~drop & (za > 0) & (zb > 0)
+            out[mixed] = (rig.depth_scale * (za + draws["mix"] * (zb - za)) + rig.depth_offset_m)[mixed]
+            out[drop | (moved & ~mixed)] = 0.0
+            fly |= moved
         # missing pixels at grazing angles (surface normal from the depth gradient)
         P = (self.rays * z[..., None]).astype(np.float32)
         n = np.cross(np.gradient(P, axis=1), np.gradient(P, axis=0))
@@ -497,21 +683,22 @@ class DepthSensor:
         p_drop = np.clip((ang - s["grazing_start_deg"]) / 15.0, 0, 1)
         out[(draws["graze"] < p_drop) & ~fly] = 0.0
         out[(out < s["depth_min_m"]) | (out > s["depth_max_m"])] = 0.0
-        return out
+        return (out, fly) if return_mixed else out
 
-    def measure(self, z_clean, centres_dpt, radius_m, rng):
+    def measure(self, z_clean, centres_dpt, radius_m, rng, z_span=None):
         """Sensor depth (mm, uint16) from the true marker-free depth (metres, distorted frame) and
         the marker centres in the depth camera frame. Returns (depth_mm, patches): each patch is
         ``(marker index, v, u, marker-free measurement in mm)`` for the corrupted pixels; the
         marker-free measurement is the same sensor model, with the same random draws, applied to
-        the scene without markers."""
+        the scene without markers, and whether that measurement mixes two surfaces (a flying pixel
+        or a moving edge: no marker removal can restore it)."""
         s, rig = self.rig.sensor, self.rig
         z = self.add_markers(z_clean, centres_dpt, radius_m) if len(centres_dpt) else z_clean
         draws = {"noise": rng.standard_normal(z.shape, dtype=np.float32), "fly": rng.random(z.shape, dtype=np.float32),
                  "mix": rng.random(z.shape, dtype=np.float32), "graze": rng.random(z.shape, dtype=np.float32)}
-        out = self._sense(z, draws)
+        out = self._sense(z, draws, z_span)
         # the same measurement of the marker-free scene (same random draws), for the truth
-        clean_out = self._sense(z_clean, draws) if len(centres_dpt) else out
+        clean_out, clean_mixed = self._sense(z_clean, draws, z_span, return_mixed=True)
         # retro-reflective artefacts around every marker the depth camera sees (within 1 cm)
         patches = []
         H, W = z.shape
@@ -533,22 +720,26 @@ class DepthSensor:
             patch = np.where(hole | (out[sl] == 0), 0.0, np.clip(out[sl] + spike, 0, None))
             out[sl] = patch
             vv, uu = (a.ravel() for a in np.mgrid[v0:v1, u0:u1])
-            patches.append((m, vv, uu, depth_m_to_mm(clean_out[vv, uu])))
+            patches.append((m, vv, uu, depth_m_to_mm(clean_out[vv, uu]), clean_mixed[vv, uu]))
         return depth_m_to_mm(out), patches
 
 
 # ----------------------------------------------------------------------------------- session
-def _render_list(P, i, T_world_to_cam, body_key):
+_NOT_DRAWN = ("knt", "probe_marker", "probe_tip")
+
+
+def _render_list(P, i, T_world_to_cam, body_key, mesh_keys=None):
     """``[(body, mesh key, T_key_to_cam)]`` of frame ``i``; bodies: room, table and the keys of
-    the motion's poses ``P``."""
+    the motion's poses ``P``, drawn with the meshes ``mesh_keys[body]`` (default: the body's
+    name; the object is ``body_key`` and its markers)."""
+    keys = {"obj": [body_key, body_key + "__markers"], "pattern": ["board_face", "board_back", "board_markers"],
+            "target": ["target", "target_markers"], **(mesh_keys or {})}
     objs = [("room", "room", T_world_to_cam), ("table", "table", T_world_to_cam)]
-    for name in ("obj", "hand", "turntable", "panel", "distractor_0", "distractor_1", "pattern", "target"):
-        if name not in P:
+    for name in sorted(P):
+        if name in _NOT_DRAWN:
             continue
         T = T_world_to_cam @ P[name][i]
-        keys = {"obj": [body_key, body_key + "__markers"], "pattern": ["board_face", "board_back", "board_markers"],
-                "target": ["target", "target_markers"]}.get(name, [name])
-        objs += [(name, k, T) for k in keys]
+        objs += [(name, k, T) for k in keys.get(name, [name])]
     return objs
 
 
@@ -586,10 +777,12 @@ class _Compositor:
         return col, z
 
 
-def simulate_session(name: str, raw_dir, truth_dir, contact_sheet, seed: int, cfg: dict, meshes_by_id: dict) -> dict:
+def simulate_session(name: str, raw_dir, truth_dir, contact_sheet, seed: int, cfg: dict, meshes_by_id: dict,
+                     others: dict | None = None) -> dict:
     """Simulate one session: raw logs into ``raw_dir``, hidden truth into ``truth_dir``, a contact
     sheet PNG. ``cfg`` is the ``simulate`` section of the config; ``meshes_by_id`` maps object ids
-    to normalised trimesh meshes. Returns a summary dict."""
+    to normalised trimesh meshes; ``others`` the "other" objects' meshes (id -> mesh), the
+    clutter and distractors of the lab. Returns a summary dict."""
 
     spec = parse_session(name)
     rig = make_rig(seed, tuple(cfg["color_size"]), cfg.get("sensor"))
@@ -601,7 +794,9 @@ def simulate_session(name: str, raw_dir, truth_dir, contact_sheet, seed: int, cf
     durations = dict(cfg["durations_s"])
     durations["depth_target_distances_m"] = cfg["depth_target_distances_m"]
     durations["turntable_deg_s"] = cfg.get("turntable_deg_s", 40.0)
-    motion = SessionMotion(spec, rig, body, rng, durations)
+    with_clutter = spec["kind"] in ("sequence", "background")
+    motion = SessionMotion(spec, rig, body, rng, durations, others if with_clutter else None,
+                           int(cfg.get("clutter_objects", 4)))
     motion.t_start = float(rng.uniform(100, 5000))  # physical start time of the session
     fps, rate = float(cfg["fps"]), float(cfg["vicon_rate_hz"])
     s = rig.sensor
@@ -640,6 +835,8 @@ def simulate_session(name: str, raw_dir, truth_dir, contact_sheet, seed: int, cf
         if spec["kind"] != "pivot":
             summary.update(_simulate_kinect(raw_tmp, truth_tmp, contact_sheet, rig, motion, body, t_color, t_depth, rng,
                                             mm_to_m(cfg["marker_diameter_mm"]) / 2))
+            if spec["kind"] == "sequence":
+                truth["motion"] = motion_stats(motion, t_color, fps)
             truth["n_frames"] = summary["kinect_frames"]
         atomic.write_json(raw_tmp / "session.json", session_info)
         atomic.write_json(truth_tmp / "truth.json", truth)
@@ -648,15 +845,13 @@ def simulate_session(name: str, raw_dir, truth_dir, contact_sheet, seed: int, cf
     return summary
 
 
-def _setup_renderer(r, rig, body, marker_radius_m):
+def _setup_renderer(r, rig, body, marker_radius_m, motion=None):
     if not r.has_mesh("room"):
         r.add_mesh("room", scene.room())
         r.add_mesh("table", scene.table())
         r.add_mesh("turntable", scene.turntable())
         r.add_mesh("panel", scene.panel())
-        r.add_mesh("distractor_0", scene.distractor(0))
-        r.add_mesh("distractor_1", scene.distractor(1))
-        r.add_mesh("hand", scene.hand())
+        r.add_mesh("hand_rest", scene.hand(curl=0.3))
         face, back = scene.checkerboard(BOARD["cols"], BOARD["rows"], BOARD["square_m"], BOARD["margin_m"])
         r.add_mesh("board_face", face, smooth=False)
         r.add_mesh("board_back", back)
@@ -666,6 +861,79 @@ def _setup_renderer(r, rig, body, marker_radius_m):
     if body is not None:  # re-added every session: the key may hold another session's object
         r.add_mesh(_object_key(body), body.mesh)
         r.add_mesh(_object_key(body) + "__markers", scene.marker_spheres(body.markers_obj, marker_radius_m))
+    if motion is not None:
+        if motion.hand_mesh is not None:
+            r.add_mesh("hand", motion.hand_mesh)
+            r.add_mesh("hand2", motion.hand_mesh)
+        for oid, mesh in motion.others.items():
+            if not r.has_mesh(_other_key(oid)):
+                r.add_mesh(_other_key(oid), mesh)
+
+
+def motion_stats(motion, t_color, fps: float) -> dict:
+    """Peak speeds and accelerations of the tracked object over the recorded frames (truth only,
+    for the docs and reports): translation of its centre (m/s, m/s^2) and rotation (deg/s,
+    deg/s^2), from differences at 1 ms."""
+    if "obj" not in motion.poses(t_color[:1]):
+        return {}
+    h = 1e-3
+    t = np.asarray(t_color, dtype=np.float64)
+    P = [motion.poses(t + k * h)["obj"] for k in (-1, 0, 1)]
+    v = (P[2][:, :3, 3] - P[0][:, :3, 3]) / (2 * h)
+    a = (P[2][:, :3, 3] - 2 * P[1][:, :3, 3] + P[0][:, :3, 3]) / h ** 2
+    Rm = [Rotation.from_matrix(p[:, :3, :3]) for p in P]
+    w_prev = (Rm[1] * Rm[0].inv()).as_rotvec() / h
+    w_next = (Rm[2] * Rm[1].inv()).as_rotvec() / h
+    return {"peak_speed_mps": float(np.linalg.norm(v, axis=1).max()),
+            "peak_accel_mps2": float(np.linalg.norm(a, axis=1).max()),
+            "peak_angular_speed_dps": float(np.rad2deg(np.linalg.norm((w_prev + w_next) / 2, axis=1).max())),
+            "peak_angular_accel_dps2": float(np.rad2deg(np.linalg.norm((w_next - w_prev) / h, axis=1).max())),
+            "peak_speed_mm_per_frame": float(m_to_mm(np.linalg.norm(v, axis=1).max()) / fps)}
+
+
+def _exposure_offsets(motion, body, t, exposure_s: float, intr, T_world_to_cam, max_samples: int = 3):
+    """Sample times spanning an exposure of ``exposure_s`` centred on ``t`` (offsets from ``t``,
+    s), and the residual blur (px, 2-vector) each sample stands for. The object's bounding box
+    moves by ``d`` px on the image during the exposure: ``n = min(max_samples, ceil(|d| / 1.5))``
+    samples, each smeared over ``d / n`` (:func:`_smear`). One sample, no smear, when it moves
+    less than 1.5 px."""
+    if body is None or exposure_s <= 0:
+        return np.zeros(1), np.zeros(2)
+    P = motion.poses(np.array([t - exposure_s / 2, t + exposure_s / 2]))
+    if "obj" not in P or np.array_equal(P["obj"][0], P["obj"][1]):
+        return np.zeros(1), np.zeros(2)
+    box = trimesh_box_corners(body.mesh)
+    uv = [project(transform_points(T_world_to_cam @ P["obj"][k], box), intr)[0] for k in (0, 1)]
+    d = uv[1] - uv[0]
+    longest = float(np.nanmax(np.linalg.norm(d, axis=1)))
+    n = int(np.clip(np.ceil(longest / 1.5), 1, max_samples))
+    if n == 1:
+        return np.zeros(1), np.zeros(2)
+    step = d[np.nanargmax(np.linalg.norm(d, axis=1))] / n
+    return (np.arange(n) + 0.5) / n * exposure_s - exposure_s / 2, step
+
+
+def _smear(img, changed, step_px):
+    """Box blur of ``img`` along ``step_px`` (a line kernel of that length and direction), applied
+    to the pixels near ``changed`` (where the exposure's samples differ): the motion between two
+    samples, spread as the exposure would have."""
+    L = float(np.hypot(*step_px))
+    if L < 1.0 or not changed.any():
+        return img
+    half = int(np.ceil(L / 2))
+    k = np.zeros((2 * half + 1, 2 * half + 1), np.float32)
+    for a in np.linspace(-0.5, 0.5, 4 * half + 1):
+        k[int(round(half + a * step_px[1])), int(round(half + a * step_px[0]))] += 1.0
+    k /= k.sum()
+    out = cv2.filter2D(img, -1, k, borderType=cv2.BORDER_REPLICATE)
+    near = cv2.dilate(changed.astype(np.uint8), np.ones((2 * half + 1, 2 * half + 1), np.uint8)) > 0
+    return np.where(near[..., None], out, img)
+
+
+def trimesh_box_corners(mesh) -> np.ndarray:
+    """(8, 3) corners of a mesh's axis-aligned bounding box, in its frame."""
+    lo, hi = mesh.bounds
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
 
 
 def _object_key(body) -> str:
@@ -678,7 +946,7 @@ def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, 
     from .render import Light, get_renderer
 
     r = get_renderer()
-    _setup_renderer(r, rig, body, marker_radius_m)
+    _setup_renderer(r, rig, body, marker_radius_m, motion)
     calib = rig.calib
     kinect.write_calibration(raw / "kinect" / "calibration.json", calib)
     s = rig.sensor
@@ -705,40 +973,64 @@ def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, 
     color_cam = _Compositor(r, light, static, calib.color, rgb=True)
     depth_cam = _Compositor(r, light, static, sensor.pinhole, rgb=False)
     pool, writes = ThreadPoolExecutor(max_workers=1), []  # PNG encoding overlaps rendering
+    mk = motion.mesh_keys
+    exposure_s, integration_s = s["color_exposure_ms"] / 1000.0, s["depth_integration_ms"] / 1000.0
+    blur_samples = []
     for i in range(n):
         T_w2c = inverse(Pc["knt"][i])
-        col, _ = color_cam.render(_render_list(Pc, i, T_w2c, key))
+        # motion blur: the average of the image over the exposure, centred on the capture time
+        offsets, step = _exposure_offsets(motion, body, t_color[i], exposure_s, calib.color, T_w2c)
+        blur_samples.append(len(offsets))
+        if len(offsets) == 1:
+            col, _ = color_cam.render(_render_list(Pc, i, T_w2c, key, mk))
+        else:
+            Ps = motion.poses(t_color[i] + offsets)
+            cols = [color_cam.render(_render_list(Ps, j, T_w2c, key, mk))[0].astype(np.float32)
+                    for j in range(len(offsets))]
+            changed = np.any([np.any(c != cols[0], axis=-1) for c in cols[1:]], axis=0)
+            col = _smear(np.mean(cols, axis=0), changed, step)
         noise = rng.standard_normal(col.shape, dtype=np.float32) * np.float32(s["color_noise"])
         col = np.clip(col + noise, 0, 255).astype(np.uint8)
         writes.append(pool.submit(kinect.write_color, kinect.frame_path(raw, "color", i), col))
         T_w2d = inverse(T_dpt_to_knt) @ inverse(Pd["knt"][i])
-        objs_d = [o for o in _render_list(Pd, i, T_w2d, key) if not o[1].endswith("markers")]
+        objs_d = [o for o in _render_list(Pd, i, T_w2d, key, mk) if not o[1].endswith("markers")]
         z_clean = sensor.distort(depth_cam.render(objs_d)[1])
+        # time-of-flight: the phase images of one depth frame span the integration time; where a
+        # moving edge passes during it they mix two surfaces (see DepthSensor._sense)
+        z_span = None
+        if len(_exposure_offsets(motion, body, t_depth[i], integration_s, sensor.pinhole, T_w2d)[0]) > 1:
+            Ps = motion.poses(t_depth[i] + np.array([-integration_s / 2, integration_s / 2]))
+            z_span = [sensor.distort(depth_cam.render([o for o in _render_list(Ps, j, T_w2d, key, mk)
+                                                        if not o[1].endswith("markers")])[1]) for j in (0, 1)]
         centres = np.zeros((0, 3))
         if body is not None:
             T_o2d = T_w2d @ Pd["obj"][i]
             centres = transform_points(T_o2d, body.markers_obj)
             gt_color[i] = T_w2c @ Pc["obj"][i]
             gt_depth[i] = T_o2d
-        depth_mm, patches = sensor.measure(z_clean, centres, marker_radius_m, rng)
+        depth_mm, patches = sensor.measure(z_clean, centres, marker_radius_m, rng, z_span)
         writes.append(pool.submit(kinect.write_depth, kinect.frame_path(raw, "depth", i), depth_mm))
-        for m, vv, uu, clean_mm in patches:
-            patch_rows.append(np.column_stack([np.full(len(vv), i), np.full(len(vv), m), vv, uu, clean_mm, depth_mm[vv, uu]]))
+        for m, vv, uu, clean_mm, mixed in patches:
+            patch_rows.append(np.column_stack([np.full(len(vv), i), np.full(len(vv), m), vv, uu, clean_mm, depth_mm[vv, uu],
+                                               mixed]))
         if i in pick:
             sheet_color.append(col)
             sheet_depth.append(depth_mm)
     for w in writes:
         w.result()
     pool.shutdown()
-    patches = np.concatenate(patch_rows).astype(np.int64) if patch_rows else np.zeros((0, 6), np.int64)
+    patches = np.concatenate(patch_rows).astype(np.int64) if patch_rows else np.zeros((0, 7), np.int64)
     with atomic.atomic_path(truth_dir / "frames.npz") as tmp:
         with open(tmp, "wb") as fh:
             np.savez_compressed(fh, t_color_phys_s=t_color + motion.t_start, t_depth_phys_s=t_depth + motion.t_start,
                                 T_obj_to_knt=gt_color, T_obj_to_dpt=gt_depth,
                                 T_knt_to_vcn=Pc["knt"], marker_patches=patches,
-                                marker_patch_columns=np.array(["frame", "marker", "v", "u", "clean_mm", "raw_mm"]))
+                                marker_patch_columns=np.array(["frame", "marker", "v", "u", "clean_mm", "raw_mm",
+                                                               "mixed"]))
     _contact_sheet(contact_sheet, sheet_color, sheet_depth)
-    return {"kinect_frames": n, "marker_patch_pixels": int(len(patches))}
+    return {"kinect_frames": n, "marker_patch_pixels": int(len(patches)),
+            "blurred_frames": int(np.sum(np.array(blur_samples) > 1)),
+            "max_blur_samples": int(max(blur_samples, default=1))}
 
 
 def _contact_sheet(path, colors, depths, tile_w=320):
@@ -773,8 +1065,10 @@ def _vicon_contact_sheet(path, probe_xyz_m, title):
     tmp.replace(path)
 
 
-def run_session_job(session: str, mesh_paths, raw_dir, truth_dir, contact_sheet, seed: int, cfg: dict) -> dict:
-    """The Snakemake job: load the session's mesh (if any) and simulate it."""
+def run_session_job(session: str, mesh_paths, raw_dir, truth_dir, contact_sheet, seed: int, cfg: dict,
+                    other_meshes: dict | None = None) -> dict:
+    """The Snakemake job: load the session's mesh (if any) and the "other" objects' meshes
+    (``other_meshes``: id -> mesh file; the lab's clutter), and simulate it."""
     from .meshes import load_mesh
 
     spec = parse_session(session)
@@ -783,4 +1077,7 @@ def run_session_job(session: str, mesh_paths, raw_dir, truth_dir, contact_sheet,
         if len(mesh_paths) != 1:
             raise ValueError(f"session {session}: expected the mesh of {spec['object']!r}")
         meshes_by_id[spec["object"]] = load_mesh(mesh_paths[0])
-    return simulate_session(session, raw_dir, truth_dir, contact_sheet, seed, cfg, meshes_by_id)
+    others = {}
+    if spec["kind"] in ("sequence", "background"):
+        others = {oid: load_mesh(path) for oid, path in (other_meshes or {}).items()}
+    return simulate_session(session, raw_dir, truth_dir, contact_sheet, seed, cfg, meshes_by_id, others)

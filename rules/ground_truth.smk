@@ -12,6 +12,7 @@ rule ground_truth_sequence:
         "results/ground_truth/{object}/{sequence}.parquet",
     params:
         max_gap_frames=config["calibration"]["gt_max_gap_frames"],
+        smooth_ms=config["calibration"]["gt_smooth_ms"],
     log:
         "logs/ground_truth/{object}/{sequence}.log",
     threads: 1

@@ -19,6 +19,8 @@ rule package_sequence:
         noise_mm=config["package"]["marker_noise_mm"],
         tol_m=config["package"]["visibility_tol_m"],
         edge_px=config["package"]["marker_edge_px"],
+        integration_ms=config["package"]["depth_integration_ms"],
+        smooth_ms=config["calibration"]["gt_smooth_ms"],
         frames_per_shard=config["package"]["frames_per_shard"],
         seed=lambda wc: object_seed(f"markers:{wc.object}:{wc.sequence}"),
         config_hash=CAPTURE_HASH,

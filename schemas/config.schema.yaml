@@ -85,6 +85,14 @@ properties:
       markers_per_object: {type: integer, minimum: 3, default: 7}
       marker_diameter_mm: {type: number, exclusiveMinimum: 0, default: 3}
       turntable_deg_s: {type: number, default: 40, description: Turntable speed in the occlusion scenario.}
+      clutter_objects:
+        type: integer
+        minimum: 0
+        default: 4
+        description: >-
+          "Other" objects (objects.other) standing on the table as clutter in every sequence and in
+          the empty-rig backgrounds; the occluded stability sequences also put one in front of the
+          object, beside a resting hand.
       depth_target_distances_m:
         type: array
         items: {type: number, minimum: 0.5, maximum: 4.5}
@@ -127,6 +135,16 @@ properties:
         minimum: 1
         default: 2
         description: A ground-truth frame is flagged invalid when its bracketing Vicon samples are more than this many Vicon frames apart.
+      gt_smooth_ms:
+        type: number
+        minimum: 0
+        default: 60
+        description: >-
+          Half-window (ms) of the local degree-2 polynomial fit of the tracked body's Vicon
+          trajectory where the ground truth (and marker removal) reads it at Kinect times; 60 ms
+          is 13 samples at 100 Hz: median rotation error while moving 0.37 -> 0.26 deg on the
+          default interaction sequences (40 ms: 0.31, 80 ms: 0.25 with a larger translation
+          error). 0 interpolates the raw Vicon samples.
       manual_adjustments_dir:
         type: string
         default: data/manual_adjustments
@@ -159,8 +177,13 @@ properties:
       marker_edge_px:
         type: integer
         minimum: 0
-        default: 2
-        description: Width of the band along the render's depth edges (silhouette) where a marker patch takes the render only if the measurement agrees with it within 2 cm, and becomes a hole otherwise (0 = trust the render everywhere, as the paper).
+        default: 1
+        description: Width of the band along the render's depth edges (silhouette, self-occlusion steps) where a marker patch takes the render only if the measurement agrees with it within 2 cm, and becomes a hole otherwise (0 = trust the render everywhere, as the paper). 1 is the ring of pixels next to a step, where a time-of-flight sensor mixes the two surfaces (flying pixels).
+      depth_integration_ms:
+        type: number
+        minimum: 0
+        default: 12
+        description: Span of one depth frame's exposure (ms). Where the ground truth moves during it, marker removal treats the pixels swept by a moving edge (the object rendered at both ends) like edge pixels. 0 turns it off.
       frames_per_shard:
         type: integer
         minimum: 1

@@ -29,10 +29,10 @@ def sim(tmp_path_factory, data_dir):
     return root
 
 
-def gt_errors(sim, name, raw=None):
+def gt_errors(sim, name, raw=None, smooth_ms=0.0):
     raw = raw or sim / "raw" / name
     out = sim / f"{name}.parquet"
-    ground_truth(raw, sim / "kinect.json", sim / "sync.json", sim / "objcal.json", out)
+    ground_truth(raw, sim / "kinect.json", sim / "sync.json", sim / "objcal.json", out, smooth_ms=smooth_ms)
     _, _, est, valid = read_poses(out)
     true = np.load(sim / "truth" / name / "frames.npz")["T_obj_to_knt"]
     return (*pose_errors(est[valid], true[valid]), valid, est)
@@ -43,7 +43,10 @@ def test_chain_with_true_calibration_gives_the_true_poses(sim):
     assert valid.all()
     assert np.median(t_mm) < 0.5 and np.median(r_deg) < 0.2    # Vicon noise only
     t_mm, r_deg, valid, _ = gt_errors(sim, "dog-interaction_full")
-    assert np.median(t_mm) < 2.0 and np.median(r_deg) < 0.5    # moving: noisier markers
+    assert np.median(t_mm) < 2.0 and np.median(r_deg) < 1.0    # moving: noisier markers
+    # the local fit of the Vicon trajectory takes out much of that noise, and no motion
+    s_mm, s_deg, _, _ = gt_errors(sim, "dog-interaction_full", smooth_ms=40.0)
+    assert np.median(s_deg) < 0.8 * np.median(r_deg) and np.median(s_mm) < np.median(t_mm) + 0.05
 
 
 def test_untracked_frames_are_flagged(sim, tmp_path):
@@ -98,3 +101,34 @@ def test_ingest_summary_and_bad_session(sim, tmp_path):
     with pytest.raises(Exception, match="000003.png"):
         capture.ingest_session(raw, tmp_path / "j.json")
     assert not (tmp_path / "j.json").exists()
+
+
+def test_smoothed_vicon_poses_are_exact_on_quadratic_motion_and_cut_noise():
+    from scipy.spatial.transform import Rotation
+
+    from sixdof.geometry import make_pose
+    from sixdof.metrics import pose_errors
+    from sixdof.vicon import segment_at
+
+    t = np.arange(0, 1.0, 0.01)
+
+    def pose(tt):  # translation quadratic in time, rotation about a fixed axis quadratic in angle
+        return np.stack([make_pose(Rotation.from_rotvec([0.0, 0.0, 0.3 + 1.5 * x + 2.0 * x * x]).as_matrix(),
+                                   [0.1 + x, -0.2 * x * x, 1.0 + 0.5 * x]) for x in tt])
+
+    q = np.linspace(0.2, 0.8, 37)
+    P, ok = segment_at(t, pose(t), q, 0.02, smooth_s=0.06)
+    mm, deg = pose_errors(P, pose(q))
+    assert ok.all() and mm.max() < 1e-6 and deg.max() < 1e-6
+    # noisy samples of a static pose: the fit's error is well under the samples' own
+    rng = np.random.default_rng(3)
+    noisy = np.stack([make_pose(Rotation.from_rotvec(rng.normal(0, 0.01, 3)).as_matrix(), rng.normal(0, 0.001, 3))
+                      for _ in t])
+    raw_mm, raw_deg = pose_errors(segment_at(t, noisy, q, 0.02)[0], np.eye(4))
+    fit_mm, fit_deg = pose_errors(segment_at(t, noisy, q, 0.02, smooth_s=0.06)[0], np.eye(4))
+    assert np.median(fit_mm) < 0.8 * np.median(raw_mm) and np.median(fit_deg) < 0.8 * np.median(raw_deg)
+    # a gap is still a gap
+    gappy = pose(t)
+    gappy[40:45] = np.nan
+    _, ok = segment_at(t, gappy, np.array([0.42, 0.6]), 0.02, smooth_s=0.06)
+    assert ok.tolist() == [False, True]

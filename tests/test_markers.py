@@ -72,3 +72,38 @@ def test_telea_fills_holes_from_the_surroundings(rng):
     m[patch] = True
     out = inpaint_telea(meas, m)
     assert np.all(out[m] > 0) and np.abs(out[m] - 0.8).max() < 0.05
+
+
+def test_only_the_ring_next_to_a_step_distrusts_the_render_by_default(rng):
+    """A time-of-flight sensor mixes surfaces only in pixels next to a depth step (ring 1): with
+    the default band one pixel wide, the second ring takes the render whatever was measured."""
+    true, rendered, meas, centre, patch = scene(rng)
+    meas = meas.copy()
+    meas[63, 20], meas[63, 21] = 1.5, 1.5           # spikes in ring 1 and ring 2
+    uv = np.array([[20.0, 64.0]])
+    fixed, _, _ = remove_markers(meas, rendered, uv, [True], window=10, noise_sigma_m=0.0)
+    assert fixed[63, 20] == 0.0 and fixed[63, 21] == pytest.approx(0.8)
+    fixed2, _, _ = remove_markers(meas, rendered, uv, [True], window=10, noise_sigma_m=0.0, edge_px=2)
+    assert fixed2[63, 20] == 0.0 and fixed2[63, 21] == 0.0
+
+
+def test_pixels_swept_by_a_moving_edge_are_edge_pixels(rng):
+    from sixdof.markers import swept_by_motion
+
+    true, rendered, meas, centre, patch = scene(rng)
+    start = rendered.copy()
+    end = np.zeros_like(rendered)
+    end[20:110, 26:116] = 0.8                     # the object moved 6 px right during the frame
+    swept = swept_by_motion(start, end)
+    assert swept[64, 20:26].all() and swept[64, 110:116].all() and not swept[64, 26:110].any()
+    assert np.array_equal(swept, swept_by_motion(end, start))
+    meas = meas.copy()
+    meas[62:67, 22] = 2.0                           # a mixed measurement inside the swept band
+    meas[60, 24] = 0.8005                           # one that agrees with the render
+    uv = np.array([[24.0, 64.0]])
+    fixed, mask, _ = remove_markers(meas, rendered, uv, [True], window=10, noise_sigma_m=0.0, swept=swept)
+    assert (fixed[62:67, 22] == 0.0).all() and mask[62:67, 22].all()
+    assert fixed[60, 24] == pytest.approx(0.8)
+    assert fixed[64, 27] == pytest.approx(0.8)     # outside the band: the render
+    still, _, _ = remove_markers(meas, rendered, uv, [True], window=10, noise_sigma_m=0.0)
+    assert still[64, 22] == pytest.approx(0.8)     # without motion the same pixel takes the render

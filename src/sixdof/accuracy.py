@@ -16,7 +16,7 @@ from .metrics import pose_errors
 from .scenarios import parse_sequence
 
 TARGETS = {"time_offset_ms": 1.0, "kinect_mm": 1.0, "kinect_deg": 0.1, "object_mm": 1.5, "object_deg": 0.3,
-           "static_gt_mm": 1.5, "static_gt_deg": 0.3}
+           "static_gt_mm": 1.5, "static_gt_deg": 0.3, "moving_gt_mm": 1.0, "moving_gt_deg": 0.3}
 
 
 def _j(p):
@@ -61,14 +61,17 @@ def accuracy_report(truth_root, sync_json, kinect_json, pivot_json, depth_json, 
         _, _, est, valid = read_poses(p)
         true = np.load(truth_root / f"{obj}-{seq}" / "frames.npz")["T_obj_to_knt"]
         t_mm, r_deg = pose_errors(est[valid], true[valid])
-        sc = parse_sequence(seq)["scenario"]
-        per_scenario.setdefault(sc, []).append((t_mm, r_deg, valid.size, valid.sum()))
+        sp = parse_sequence(seq)
+        per_scenario.setdefault(sp["scenario"], []).append((t_mm, r_deg, valid.size, valid.sum()))
+        if sp["scenario"] == "interaction":  # the fastest motions, one by one
+            per_scenario.setdefault(f"interaction {sp['params']['motion']}", []).append(
+                (t_mm, r_deg, valid.size, valid.sum()))
     for sc, parts in per_scenario.items():
         t_all = np.concatenate([a for a, _, _, _ in parts])
         r_all = np.concatenate([b for _, b, _, _ in parts])
-        static = sc == "stability"
-        add("per-frame GT error, median", sc, np.median(t_all), "mm", TARGETS["static_gt_mm"] if static else None)
-        add("per-frame GT error, median", sc, np.median(r_all), "deg", TARGETS["static_gt_deg"] if static else None)
+        kind = "static" if sc == "stability" else "moving"
+        add("per-frame GT error, median", sc, np.median(t_all), "mm", TARGETS[f"{kind}_gt_mm"])
+        add("per-frame GT error, median", sc, np.median(r_all), "deg", TARGETS[f"{kind}_gt_deg"])
         add("per-frame GT error, p95", sc, np.percentile(t_all, 95), "mm")
         add("per-frame GT error, p95", sc, np.percentile(r_all, 95), "deg")
         add("frames flagged invalid", sc, 100.0 * (1 - sum(v for *_, v in parts) / sum(n for *_, n, _ in parts)), "%")
@@ -88,9 +91,12 @@ def accuracy_report(truth_root, sync_json, kinect_json, pivot_json, depth_json, 
 def marker_patch_errors(markers_npz, truth_frames_npz, correction: dict) -> dict:
     """Patch RMSE (mm) against the marker-free depth, before and after marker removal and with
     Telea inpainting, over the truth's artefact pixels that lie in the windows of the markers the
-    pipeline found visible: ``object`` = pixels on the rendered object (what the method corrects),
-    ``all`` = every such pixel (background ones stay as measured). Depths are compared after the
-    depth correction, which both sides share."""
+    pipeline found visible: ``object`` = pixels on the rendered object (what the method corrects)
+    whose marker-free measurement is a surface sample, ``object_incl_mixed`` = the same with the
+    pixels where that measurement mixes two surfaces (flying pixels, moving edges), ``all`` =
+    every such pixel (background ones stay as measured). Depths are compared after the depth
+    correction, which both sides share. ``*_missing_pct``: share of the scope's pixels left
+    without depth (the marker-free measurement has one there)."""
     from .calibration import apply_depth_correction
 
     m = np.load(markers_npz)
@@ -110,9 +116,13 @@ def marker_patch_errors(markers_npz, truth_frames_npz, correction: dict) -> dict
     k = order[pos[found]]
     clean = apply_depth_correction(mm_to_m(t[found, 4]), correction)
     on = m["on_object"][k]
+    # the marker-free measurement itself mixes two surfaces there (a flying pixel at a depth step,
+    # a moving edge): a random mix no method restores, scored apart
+    mixed = t[found, 6].astype(bool) if t.shape[1] > 6 else np.zeros(len(k), bool)
+    out["mixed_share_of_object_pct"] = float(100.0 * mixed[on].mean()) if on.any() else None
     for name in ("before", "ours", "telea"):
         x = m[f"{name}_m"][k]
-        for scope, sel in (("object", on), ("all", np.ones(len(k), bool))):
+        for scope, sel in (("object", on & ~mixed), ("object_incl_mixed", on), ("all", np.ones(len(k), bool))):
             ok = sel & (x > 0)
             out[f"{name}_{scope}_rmse_mm"] = float(m_to_mm(np.sqrt(np.mean((x[ok] - clean[ok]) ** 2)))) if ok.any() else None
             out[f"{name}_{scope}_missing_pct"] = float(100.0 * np.mean(x[sel] <= 0)) if sel.any() else None
@@ -137,16 +147,28 @@ def marker_report(markers_npzs, truth_dirs, depth_json, out_csv, out_md) -> pd.D
     t = total
     md = ["# Marker removal", "",
           "Patch RMSE against the marker-free depth on the simulated rig (artefact pixels of visible markers, "
-          "after the depth correction). `object`: pixels on the object, which the method corrects; `all`: "
+          "after the depth correction). `object pixels`: pixels on the object, which the method corrects, where the "
+          "marker-free measurement is a surface sample; `incl. mixed`: also the pixels where that measurement mixes "
+          "two surfaces (flying pixels at depth steps, edges moving during the depth integration; "
+          f"{t['mixed_share_of_object_pct']:.1f} % of the object pixels), a random mix no method restores; `all`: "
           "background pixels of the patches too, which it leaves as measured.", "",
           "| | before | ours (render + noise) | Telea inpainting | paper before -> after |", "|---|---:|---:|---:|---:|",
           f"| patch RMSE, object pixels (mm) | {t['before_object_rmse_mm']:.1f} | {t['ours_object_rmse_mm']:.1f} | "
           f"{t['telea_object_rmse_mm']:.1f} | 139.8 -> 4.7 |",
+          f"| patch RMSE, object pixels incl. mixed (mm) | {t['before_object_incl_mixed_rmse_mm']:.1f} | "
+          f"{t['ours_object_incl_mixed_rmse_mm']:.1f} | {t['telea_object_incl_mixed_rmse_mm']:.1f} | |",
           f"| patch RMSE, all patch pixels (mm) | {t['before_all_rmse_mm']:.1f} | {t['ours_all_rmse_mm']:.1f} | "
           f"{t['telea_all_rmse_mm']:.1f} | |",
           f"| missing pixels in patches, object (%) | {t['before_object_missing_pct']:.1f} | {t['ours_object_missing_pct']:.1f} | "
           f"{t['telea_object_missing_pct']:.1f} | |",
           "", f"Share of object pixels corrected: {t['corrected_share_of_object_px_pct']:.1f} % (paper: 3.4 %).",
-          "", "Medians over the sequences; per-sequence values are in markers.csv."]
+          "", "Medians over the sequences; per-sequence values are in markers.csv. Per scenario:", "",
+          "| scenario | sequences | patch RMSE, object (mm) | incl. mixed (mm) | missing, object (%) | corrected share (%) |",
+          "|---|---:|---:|---:|---:|---:|"]
+    scen = df["sequence"].str.split("-", n=1).str[1].str.split("_").str[0]
+    for sc, g in df[:-1].groupby(scen[:-1], sort=False):
+        md.append(f"| {sc} | {len(g)} | {g['ours_object_rmse_mm'].median():.1f} | "
+                  f"{g['ours_object_incl_mixed_rmse_mm'].median():.1f} | {g['ours_object_missing_pct'].median():.1f} | "
+                  f"{g['corrected_share_of_object_px_pct'].median():.1f} |")
     atomic.write_text(out_md, "\n".join(md) + "\n")
     return df

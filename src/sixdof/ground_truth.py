@@ -39,12 +39,15 @@ def read_poses(path):
             df["valid"].to_numpy(bool))
 
 
-def ground_truth(session_dir, kinect_json, sync_json, objcal_json, out_path, max_gap_frames: int = 2) -> dict:
+def ground_truth(session_dir, kinect_json, sync_json, objcal_json, out_path, max_gap_frames: int = 2,
+                 smooth_ms: float = 0.0) -> dict:
+    """The ground-truth table of one sequence (module docstring); ``smooth_ms``: half-window of
+    the local fit of the object's Vicon trajectory (:func:`sixdof.vicon.segment_at`)."""
     import json
 
     from .capture import Chain
 
-    ch = Chain(session_dir, kinect_json, sync_json)
+    ch = Chain(session_dir, kinect_json, sync_json, smooth_s=smooth_ms / 1000.0)
     obj = ch.info["object"]
     T_obj_to_objm = np.array(json.loads(Path(objcal_json).read_text())["T_obj_to_objm"])
     t = kinect.read_timestamps(Path(session_dir) / "kinect" / "timestamps.csv")["color"]

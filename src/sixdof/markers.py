@@ -10,8 +10,8 @@ For each known marker (its centre from the Vicon, in the depth camera frame):
    pixels (outside the rendered object) are not touched, and neither are object pixels that
    something in front hides (beyond the paper, which had no occluder near its markers).
 
-Beyond the paper, pixels on a depth edge of the render (the silhouette, or a self-occlusion step)
-are not trusted to it: a ground-truth pose good to a fraction of a millimetre still moves the
+Beyond the paper, pixels on a depth edge of the render (the silhouette, or a self-occlusion step:
+the ring of pixels next to it) are not trusted to it: a ground-truth pose good to a fraction of a millimetre still moves the
 silhouette by a fraction of a pixel, so a pixel there may see the object or what lies behind it,
 and writing the object's depth into a background pixel costs the full depth step (up to a metre).
 An edge pixel of a window takes the render only where the measurement agrees with it (within
@@ -72,11 +72,14 @@ def depth_edges(rendered_m, step_m: float = 0.03, width_px: int = 2):
 
 def remove_markers(depth_m, rendered_m, marker_px, visible, window: int = 10, noise_sigma_m: float = 0.001,
                    rng: np.random.Generator | None = None, occluder_m: float = 0.02, edge_tol_m: float = 0.02,
-                   edge_px: int = 2):
+                   edge_px: int = 1, swept=None):
     """Replace the object pixels around each visible marker by the rendered object depth plus
     Gaussian noise (``noise_sigma_m``); edge pixels of the render keep the render only where the
     measurement is within ``edge_tol_m`` of it, and become holes otherwise (``edge_px``: the
-    band's width, 0 to trust the render everywhere as the paper does). Returns
+    band's width, 0 to trust the render everywhere as the paper does; 1, the default, is the ring
+    of pixels next to a depth step, where a time-of-flight sensor mixes the two surfaces).
+    ``swept`` (bool image, optional) marks pixels that a moving edge crossed during the depth
+    integration (:func:`swept_by_motion`): they are treated as edge pixels. Returns
     ``(corrected depth, corrected mask, windows)``: the mask holds every pixel changed (filled
     or emptied), ``windows`` the union of the visible markers' patches (object and background)."""
     rng = rng or np.random.default_rng(0)
@@ -97,11 +100,21 @@ def remove_markers(depth_m, rendered_m, marker_px, visible, window: int = 10, no
         mask = windows & (rendered_m > 0) & ~occluded
         edge = mask & depth_edges(rendered_m, width_px=edge_px) if edge_px > 0 else np.zeros_like(mask)
         agree = np.abs(out - rendered_m) < edge_tol_m
+        if swept is not None:
+            edge = edge | (mask & swept)
         fill = mask & ~(edge & ~agree)
         n = int(fill.sum())
         out[fill] = rendered_m[fill] + rng.normal(0.0, noise_sigma_m, n).astype(np.float32)
         out[mask & ~fill] = 0.0
     return out, mask, windows
+
+
+def swept_by_motion(rendered_start_m, rendered_end_m, step_m: float = 0.03):
+    """Pixels whose rendered surface changes between the start and the end of a depth frame's
+    integration (the object rendered at both poses): covered in one and not the other, or a
+    depth change over ``step_m``. A time-of-flight camera mixes surfaces there."""
+    a, b = np.asarray(rendered_start_m), np.asarray(rendered_end_m)
+    return ((a > 0) != (b > 0)) | ((a > 0) & (b > 0) & (np.abs(a - b) > step_m))
 
 
 def inpaint_telea(depth_m, mask, radius_px: int = 3):

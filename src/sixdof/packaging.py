@@ -21,7 +21,7 @@ from .camera import PinholeToDistorted, depth_m_to_mm, depth_mm_to_m, register_d
 from .geometry import inverse, m_to_mm, mm_to_m
 from .images import colourise_depth, write_png
 from .ground_truth import read_poses
-from .markers import inpaint_telea, remove_markers, visible_markers
+from .markers import inpaint_telea, remove_markers, swept_by_motion, visible_markers
 from .sequences import SequenceWriter
 
 
@@ -30,8 +30,14 @@ def _j(p):
 
 
 def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, gt_table, mesh_path, out_zarr,
-                     out_markers_npz, out_sheet_png, window_px: int = 10, noise_mm: float = 1.0, visibility_tol_m: float = 0.01, edge_px: int = 2,
-                     seed: int = 0, frames_per_shard: int = 16, config_hash: str = "") -> dict:
+                     out_markers_npz, out_sheet_png, window_px: int = 10, noise_mm: float = 1.0, visibility_tol_m: float = 0.01, edge_px: int = 1,
+                     seed: int = 0, frames_per_shard: int = 16, config_hash: str = "", integration_ms: float = 12.0,
+                     smooth_ms: float = 0.0) -> dict:
+    """Package one sequence (module docstring). ``integration_ms``: the span of one depth frame's
+    exposure; where the ground truth moves during it, the pixels a moving edge swept are not
+    trusted to the render in marker removal (:func:`sixdof.markers.swept_by_motion`).
+    ``smooth_ms``: the ground truth's Vicon smoothing (:func:`sixdof.ground_truth.ground_truth`),
+    for the poses at the depth frames."""
     from .capture import Chain
     from .meshes import load_mesh
     from .render import get_renderer
@@ -40,7 +46,7 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     raw_dir = Path(raw_dir)
     rec = kinect.open_recording(raw_dir)
     calib = rec.calibration
-    chain = Chain(raw_dir, kinect_json, sync_json)
+    chain = Chain(raw_dir, kinect_json, sync_json, smooth_s=smooth_ms / 1000.0)
     obj, seq = chain.info["object"], chain.info["sequence"]
     correction = _j(depth_json)
     T_obj_to_objm = np.array(_j(objcal_json)["T_obj_to_objm"])
@@ -53,6 +59,9 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     T_objm_knt, ok_d = chain.body_to_knt(obj, t_depth)
     T_obj_dpt = np.full_like(T_objm_knt, np.nan)
     T_obj_dpt[ok_d] = T_c2d @ T_objm_knt[ok_d] @ T_obj_to_objm
+    half_s = integration_ms / 2000.0
+    span = [chain.body_to_knt(obj, t_depth + sgn * half_s) for sgn in (-1, 1)]
+    ok_span = ok_d & span[0][1] & span[1][1]
     markers_knt = chain.markers_in_knt(obj, t_depth)
     mapper = PinholeToDistorted(calib.depth)
     r = get_renderer()
@@ -65,7 +74,7 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
              "provenance": {"raw": str(raw_dir), "kinect_calibration": _j(kinect_json), "sync": _j(sync_json),
                             "depth_correction": correction, "object_calibration": _j(objcal_json),
                             "marker_removal": {"window_px": window_px, "noise_mm": noise_mm, "visibility_tol_m": visibility_tol_m,
-                                               "edge_px": edge_px},
+                                               "edge_px": edge_px, "integration_ms": integration_ms},
                             "config_hash": config_hash}}
     attrs["provenance"]["kinect_calibration"].pop("delta_s", None)
     with SequenceWriter(out_zarr, n, calib.color, attrs, frames_per_shard,
@@ -78,7 +87,14 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
                 m_dpt = markers_knt[i] @ T_c2d[:3, :3].T + T_c2d[:3, 3]
                 m_dpt = m_dpt[np.isfinite(m_dpt).all(axis=1)]
                 vis, uv = visible_markers(z, m_dpt, calib.depth, tol_m=visibility_tol_m)
-                fixed, mask, windows = remove_markers(z, rendered, uv, vis, window_px, mm_to_m(noise_mm), rng, edge_px=edge_px)
+                swept = None
+                if vis.any() and ok_span[i]:
+                    ends = [T_c2d @ sp[0][i] @ T_obj_to_objm for sp in span]
+                    if not np.allclose(ends[0], ends[1], atol=1e-4):  # moved over 0.1 mm: render both ends
+                        swept = swept_by_motion(*(mapper(r.render([(key, T)], mapper.pinhole, rgb=False).depth)
+                                                  for T in ends))
+                fixed, mask, windows = remove_markers(z, rendered, uv, vis, window_px, mm_to_m(noise_mm), rng,
+                                                      edge_px=edge_px, swept=swept)
                 object_px[i], corrected_px[i] = int((rendered > 0).sum()), int(mask.sum())
                 if mask.sum() > best[0]:
                     best = (int(mask.sum()), z.copy(), fixed.copy(), mask.copy())

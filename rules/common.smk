@@ -92,10 +92,13 @@ RELEASE_SEQUENCES = (release_sequences(config["exchange"]["release_dir"], SEQUEN
 
 
 # ------------------------------------------------------------------ training pairs and models
-from sixdof.training import dataset_spec, datasets_of, model_plan, parse_dataset_name
+from sixdof.training import dataset_name, dataset_spec, datasets_of, model_plan, parse_dataset_name
 
 MODEL_PLAN = model_plan(config["models"], config["synth"], config["train"], BENCHMARK_OBJECTS, OTHER_OBJECTS)
 DATASETS = datasets_of(MODEL_PLAN)
+# the pair store of each benchmark object at the default setting, compared with its captures
+GAP_DATASETS = [dataset_name(o, config["synth"]["sampler"], config["synth"]["dt_mm"], config["synth"]["dr_deg"])
+                for o in BENCHMARK_OBJECTS]
 
 
 wildcard_constraints:

@@ -51,6 +51,35 @@ rule synthesize:
         "../workflow_scripts/synthesize.py"
 
 
+rule domain_gap:
+    input:
+        pairs=[f"results/synth/{d}.zarr" for d in GAP_DATASETS],
+        sequences=expand("results/sequences/{object}/{sequence}.zarr", object=BENCHMARK_OBJECTS, sequence=SEQUENCES),
+        meshes=[OBJECTS.loc[o, "mesh_path"] for o in BENCHMARK_OBJECTS],
+        infos=expand("results/objects/{object}/model_info.json", object=BENCHMARK_OBJECTS),
+    output:
+        csv="results/reports/pairs_vs_captures.csv",
+        md=report("results/reports/pairs_vs_captures.md", category="Reports", caption="../docs/report/pairs_vs_captures.rst"),
+    params:
+        objects=BENCHMARK_OBJECTS,
+        n_sequences=len(SEQUENCES),
+        crop_px=config["synth"]["crop_px"],
+        margin=config["synth"]["margin"],
+    log:
+        "logs/synth/domain_gap.log",
+    benchmark:
+        "benchmarks/synth/domain_gap.tsv"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=20,
+    conda:
+        "../envs/sixdof.yaml"
+    script:
+        "../workflow_scripts/domain_gap.py"
+
+
 rule synth:
     input:
         expand("results/synth/{dataset}.zarr", dataset=DATASETS),
+        "results/reports/pairs_vs_captures.md",

@@ -203,3 +203,18 @@ def test_prediction_files_round_trip_and_export(tmp_path):
     pd.DataFrame({"frame": [0]}).to_parquet(tmp_path / "other.parquet")
     with pytest.raises(ValueError, match="other.parquet: not a prediction file"):
         read_predictions(tmp_path / "other.parquet")
+
+
+def test_a_tracker_lost_behind_the_camera_keeps_its_estimate(data_dir):
+    """An estimate that ran off behind the camera cannot be rendered or cropped: the tracker keeps
+    it (and the protocol's failure rule resets it) instead of ending the tracking job."""
+    from sixdof.tracking import ICPTracker, RandomForestTracker
+
+    gt = slow_motion(3)
+    fr = rendered_frames(data_dir / "objects/dog/model.ply", gt, CAM)
+    lost = gt[0].copy()
+    lost[2, 3] = -0.27
+    for tracker in (ICPTracker(data_dir / "objects/dog/model.ply", 0.187),
+                    RandomForestTracker(data_dir / "objects/dog/model.ply", 0.187, n_train=64, n_trees=2)):
+        tracker.reset(fr[0], lost)
+        assert np.array_equal(tracker.track(fr[1]), lost)

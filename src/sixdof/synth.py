@@ -34,7 +34,7 @@ from .geometry import apply_pose_change, inverse, look_at, make_pose
 from .render import Light
 
 FORMAT = "sixdof-pairs"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2      # 2: mask_b, the object's pixels in image B (before occluders)
 FAR_M = 0.5             # relative depth of missing pixels, and the clip range of relative depth
 CHANNELS = ("a_r", "a_g", "a_b", "a_depth", "b_r", "b_g", "b_b", "b_depth")
 SAMPLERS = ("paper", "release", "uniform2017")
@@ -387,7 +387,7 @@ def make_pairs(renderer, key: str, width_m: float, spec: PairSpec, rng, n: int, 
     out = {"rgb_a": np.zeros((n, S, S, 3), np.uint8), "depth_a": np.zeros((n, S, S), np.float16),
            "rgb_b": np.zeros((n, S, S, 3), np.uint8), "depth_b": np.zeros((n, S, S), np.float16),
            "label": encode_labels(dt, rv, spec.dt_m, spec.dr_rad), "delta": np.concatenate([dt, rv], 1).astype(np.float32),
-           "dropout": np.zeros(n, np.uint8), "T_a": T_a.astype(np.float32)}
+           "dropout": np.zeros(n, np.uint8), "T_a": T_a.astype(np.float32), "mask_b": msk_b > 0}
     z_c = T_a[:, 2, 3]
     out["rgb_a"] = shade(alb_a, dep_a, crops, **DEFAULT_LIGHT)
     out["depth_a"] = relative_depth(dep_a, z_c[:, None, None]).astype(np.float16)
@@ -456,7 +456,7 @@ def stats_from_sums(sums) -> tuple[np.ndarray, np.ndarray]:
 # ------------------------------------------------------------------------------ datasets
 _ARRAYS = {"rgb_a": (np.uint8, "SS3"), "depth_a": (np.float16, "SS"), "rgb_b": (np.uint8, "SS3"),
            "depth_b": (np.float16, "SS"), "label": (np.float32, (6,)), "delta": (np.float32, (6,)),
-           "dropout": (np.uint8, ()), "T_a": (np.float32, (4, 4))}
+           "dropout": (np.uint8, ()), "T_a": (np.float32, (4, 4)), "mask_b": (np.bool_, "SS")}
 
 
 def _shape(code, S):

@@ -199,6 +199,14 @@ class _ModelCrops:
         if not self.r.has_mesh(key):
             self.r.add_mesh(key, load_mesh(mesh_path))
 
+    MIN_Z_M = 0.05
+
+    def observable(self, pose) -> bool:
+        """Whether an estimate can be rendered and cropped at all: its origin at least
+        ``MIN_Z_M`` in front of the camera. A tracker whose estimate has run off behind the camera
+        keeps it (it is lost; the protocol's failure rule and resets deal with that)."""
+        return bool(np.isfinite(pose).all() and pose[2, 3] > self.MIN_Z_M)
+
     def window(self, pose, intr: Intrinsics):
         from .camera import object_crop_window
 
@@ -268,6 +276,8 @@ class DeepTracker(Tracker):
 
         pose = self.pose
         for _ in range(self.iterations):
+            if not self.crops.observable(pose):
+                break
             xa, xb = self.tensors(*self.inputs(frame, pose))
             with torch.inference_mode():
                 y = self.net(xa, xb).cpu().numpy()[0]
@@ -301,6 +311,8 @@ class ICPTracker(Tracker):
         from .synth import depth_normals
 
         pose = self.pose
+        if not self.crops.observable(pose):
+            return pose.copy()
         win, crop, _, dep, msk = self.crops.render(pose, frame.intrinsics, rgb=False)
         if msk.sum() < self.min_points:
             return pose.copy()
@@ -401,6 +413,8 @@ class RandomForestTracker(Tracker):
 
         pose = self.pose
         for _ in range(self.iterations):
+            if not self.crops.observable(pose):
+                break
             win, crop, _, dep, _ = self.crops.render(pose, frame.intrinsics, rgb=False)
             _, d_obs = self.crops.observed(frame, win)
             y = self.forest.predict(self._features(d_obs, dep, pose[2, 3])[None])[0]

@@ -1,0 +1,141 @@
+"""Training pairs against captured frames: the same statistics of the observed image (image B)
+on both sides, so that the gap between the synthetic observations a network learns from and the
+crops a tracker sees can be measured rather than guessed.
+
+For one observation (colour ``rgb`` uint8, relative depth ``rel`` in metres with missing pixels at
+``far_m``, the object's pixels ``mask``), with :math:`O` the object pixels and :math:`B` the others:
+
+- per-channel mean and standard deviation of the colour over :math:`O` (8-bit levels);
+- hole rate: the share of :math:`O` with no depth (:math:`rel \\geq far`);
+- background near the object's depth: the share of :math:`B` whose depth lies within
+  ``half_width_m`` of the object's centre depth, :math:`|rel| < w/2` (a supporting surface, a
+  hand, clutter next to the object).
+
+Captured side: crops of the packaged sequences at their ground-truth poses, cut exactly as the
+tracker cuts them (:class:`sixdof.tracking._ModelCrops`), the object mask from the render at the
+ground truth. Pair side: image B of the pair store with its stored object mask (``mask_b``).
+Statistics are pooled over all sampled pixels (not averaged per image).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from . import atomic
+
+STATS = ("mean_r", "mean_g", "mean_b", "std_r", "std_g", "std_b", "hole_rate", "near_background")
+
+
+class _Pool:
+    """Running sums over many observations (pooled pixel statistics)."""
+
+    def __init__(self):
+        self.n_obj = 0
+        self.s = np.zeros(3)
+        self.s2 = np.zeros(3)
+        self.holes = 0
+        self.n_bg = 0
+        self.near = 0
+        self.images = 0
+
+    def add(self, rgb, rel, mask, half_width_m: float, far_m: float) -> None:
+        obj = np.asarray(mask, bool)
+        rel = np.asarray(rel, np.float64)
+        if not obj.any():
+            return
+        c = np.asarray(rgb, np.float64)[obj]
+        self.n_obj += len(c)
+        self.s += c.sum(0)
+        self.s2 += np.square(c).sum(0)
+        self.holes += int((rel[obj] >= far_m).sum())
+        bg = rel[~obj]
+        self.n_bg += len(bg)
+        self.near += int((np.abs(bg) < half_width_m).sum())
+        self.images += 1
+
+    def result(self) -> dict:
+        if not self.n_obj:
+            return {k: np.nan for k in STATS} | {"images": 0, "object_pixels": 0}
+        mean = self.s / self.n_obj
+        std = np.sqrt(np.maximum(self.s2 / self.n_obj - mean ** 2, 0.0))
+        return {"mean_r": mean[0], "mean_g": mean[1], "mean_b": mean[2], "std_r": std[0], "std_g": std[1],
+                "std_b": std[2], "hole_rate": self.holes / self.n_obj,
+                "near_background": self.near / self.n_bg if self.n_bg else np.nan,
+                "images": self.images, "object_pixels": self.n_obj}
+
+
+def observation_stats(rgbs, rels, masks, half_width_m: float, far_m: float) -> dict:
+    """The module's statistics pooled over observations (sequences of arrays)."""
+    pool = _Pool()
+    for rgb, rel, mask in zip(rgbs, rels, masks):
+        pool.add(rgb, rel, mask, half_width_m, far_m)
+    return pool.result()
+
+
+def pair_stats(pairs_zarr, n_max: int = 512, seed: int = 0) -> dict:
+    """Statistics of image B of up to ``n_max`` pairs of a pair store (:func:`sixdof.synth.open_pairs`),
+    chosen at random without replacement."""
+    from .synth import FAR_M, open_pairs
+
+    g = open_pairs(pairs_zarr)
+    n = int(g.attrs["n_pairs"])
+    idx = np.sort(np.random.default_rng(seed).choice(n, min(n, n_max), replace=False))
+    half = float(g.attrs["width_m"]) / 2.0
+    return observation_stats(g["rgb_b"][:][idx], g["depth_b"][:][idx].astype(np.float32), g["mask_b"][:][idx],
+                             half, FAR_M)
+
+
+def capture_stats(stores, mesh_path, width_m: float, margin: float, crop_px: int, every: int = 3) -> dict:
+    """Statistics of the tracker's observed crops at the ground-truth pose, every ``every``-th
+    valid frame of the packaged sequences ``stores``."""
+    from .sequences import open_sequence
+    from .synth import FAR_M, relative_depth
+    from .tracking import _mesh_key, _ModelCrops, sequence_frames
+
+    crops = _ModelCrops(_mesh_key(mesh_path), mesh_path, width_m, margin, crop_px)
+    pool = _Pool()
+    for store in stores:
+        seq = open_sequence(store)
+        keep = set(np.nonzero(seq.valid)[0][::every].tolist())
+        for frame in sequence_frames(seq):
+            if frame.index not in keep:
+                continue
+            pose = seq.poses[frame.index]
+            win, _, _, _, msk = crops.render(pose, frame.intrinsics, rgb=False)
+            rgb, depth_m = crops.observed(frame, win)
+            pool.add(rgb, relative_depth(depth_m, pose[2, 3]), msk > 0, width_m / 2.0, FAR_M)
+    return pool.result()
+
+
+def gap_report(rows: list, out_csv, out_md) -> pd.DataFrame:
+    """``rows``: dicts with ``object``, ``side`` ('pairs' or 'captures') and the statistics; the
+    CSV holds them all, the Markdown one table per object, both sides next to each other."""
+    df = pd.DataFrame(rows)
+    atomic.write_text(out_csv, df.to_csv(index=False))
+    md = ["# Training pairs against captured frames", "",
+          "The observed image (B) on both sides: colour on the object (mean and std per channel, 8-bit), the share of "
+          "object pixels with no depth (hole rate), and the share of background pixels within half the object's width "
+          "of its centre depth (near background). Captures: the tracker's crops of the packaged sequences at the "
+          "ground-truth pose; pairs: image B of the object's training pairs (sixdof.domain_gap).", "",
+          "| object | side | images | mean R / G / B | std R / G / B | hole rate (%) | near background (%) |",
+          "|---|---|---:|---|---|---:|---:|"]
+    for r in df.itertuples(index=False):
+        md.append(f"| {r.object} | {r.side} | {r.images} | {r.mean_r:.0f} / {r.mean_g:.0f} / {r.mean_b:.0f} | "
+                  f"{r.std_r:.0f} / {r.std_g:.0f} / {r.std_b:.0f} | {100 * r.hole_rate:.1f} | {100 * r.near_background:.1f} |")
+    atomic.write_text(out_md, "\n".join(md) + "\n")
+    return df
+
+
+def run_job(objects: list, pair_stores: list, sequence_stores: list, meshes: list, infos: list, crop_px: int,
+            margin: float, out_csv, out_md, n_pairs: int = 512, every: int = 3) -> pd.DataFrame:
+    """The Snakemake job: per benchmark object (lists aligned with ``objects``; ``sequence_stores``
+    holds one list per object), the pair side and the capture side, then :func:`gap_report`."""
+    import json
+    from pathlib import Path
+
+    rows = []
+    for obj, pairs, seqs, mesh, info in zip(objects, pair_stores, sequence_stores, meshes, infos):
+        width_m = float(json.loads(Path(info).read_text())["width_m"])
+        rows.append({"object": obj, "side": "pairs", **pair_stats(pairs, n_pairs)})
+        rows.append({"object": obj, "side": "captures", **capture_stats(seqs, mesh, width_m, margin, crop_px, every)})
+    return gap_report(rows, out_csv, out_md)

@@ -1,0 +1,35 @@
+"""Pairs against captures: the statistics on constructed observations with known answers, and on
+a real pair store (its object mask is the render's)."""
+import numpy as np
+import pytest
+
+from sixdof.domain_gap import observation_stats, pair_stats
+from sixdof.synth import FAR_M, PairSpec, synthesize
+
+
+def test_known_answers():
+    rgb = np.zeros((2, 4, 4, 3), np.uint8)
+    rgb[0, :2] = (10, 20, 30)            # image 0: the object is the top half
+    rgb[1, :, :2] = (30, 40, 50)         # image 1: the left half
+    masks = np.zeros((2, 4, 4), bool)
+    masks[0, :2], masks[1, :, :2] = True, True
+    rel = np.full((2, 4, 4), FAR_M, np.float32)
+    rel[0, :2] = 0.01
+    rel[0, 0, 0] = FAR_M                 # one hole on the object
+    rel[1, :, :2] = -0.02
+    rel[1, :, 2] = 0.05                  # background near the object's depth (half-width 0.1 m)
+    s = observation_stats(rgb, rel, masks, 0.1, FAR_M)
+    assert s["object_pixels"] == 16 and s["images"] == 2
+    assert s["mean_r"] == pytest.approx(20.0) and s["std_r"] == pytest.approx(10.0)
+    assert s["hole_rate"] == pytest.approx(1 / 16) and s["near_background"] == pytest.approx(4 / 16)
+
+
+def test_pair_store_statistics_use_its_object_mask(tmp_path, data_dir):
+    spec = PairSpec(crop_px=24, augment={**PairSpec().augment, "hand": 0.0, "background": 0.0, "kinect_depth": 0.0,
+                                         "depth_noise_mm": 0.0})
+    synthesize(tmp_path / "p.zarr", "lego", data_dir / "objects/lego/model.ply", 0.12, 32, spec, seed=1,
+               chunk_pairs=16, shard_chunks=1)
+    s = pair_stats(tmp_path / "p.zarr")
+    # rendered object pixels all have depth, and nothing but the object is near its depth
+    assert s["images"] == 32 and s["hole_rate"] == 0.0 and s["near_background"] == 0.0
+    assert 0 < s["mean_r"] < 255

@@ -21,6 +21,8 @@ simulate:
   # sequence holds two reset windows (18 frames), an interaction one 45 frames
   durations_s: {stability: 1.0, occlusion: 0.6, interaction: 1.5, objcal: 0.3, depth_target: 0.2, checkerboard: 4.0, pivot: 4.0}
   depth_target_distances_m: [0.6, 0.9, 1.2, 1.5, 1.8]
+  # the lab's furniture: meshes of the objects sheet standing on the table (not the tracked objects)
+  clutter: [ycb_003_cracker_box, ycb_006_mustard_bottle, ycb_025_mug, ycb_035_power_drill, ycb_077_rubiks_cube, lmo_ape]
 synth:
   # sized for 2 CPU cores: small crops, a few thousand pairs per object (the paper: 150 px, 200k)
   pairs_per_object: 1200

@@ -15,6 +15,7 @@ simulate:
   color_size: [640, 360]
   durations_s: {stability: 0.8, occlusion: 0.2, interaction: 0.3, objcal: 0.1, depth_target: 0.1, checkerboard: 3.0, pivot: 4.0}
   depth_target_distances_m: [0.7, 1.4]
+  clutter: [lmo_ape]
 synth:
   pairs_per_object: 96
   crop_px: 32

@@ -22,6 +22,11 @@ validate(OBJECTS, "../schemas/objects.schema.yaml")
 BENCHMARK_OBJECTS = select_objects(OBJECTS, "benchmark", config["objects"]["benchmark"])
 OTHER_OBJECTS = select_objects(OBJECTS, "other", config["objects"]["other"])
 ALL_OBJECTS = BENCHMARK_OBJECTS + OTHER_OBJECTS
+# the simulated lab's clutter: sheet ids, never a tracked object
+CLUTTER_OBJECTS = list(config["simulate"]["clutter"])
+_bad = sorted(set(CLUTTER_OBJECTS) - set(OBJECTS.index)) + sorted(set(CLUTTER_OBJECTS) & set(BENCHMARK_OBJECTS))
+if _bad:
+    raise ValueError(f"config simulate.clutter: {_bad} are not in {config['objects_sheet']} or are benchmark objects")
 
 
 wildcard_constraints:

@@ -8,7 +8,7 @@ if SIMULATED:
     rule simulate_session:
         input:
             meshes=session_objects,
-            clutter=[OBJECTS.loc[o, "mesh_path"] for o in OTHER_OBJECTS],
+            clutter=[OBJECTS.loc[o, "mesh_path"] for o in CLUTTER_OBJECTS],
         output:
             raw=directory("resources/raw/{session}"),
             truth=directory("resources/truth/{session}"),
@@ -16,7 +16,7 @@ if SIMULATED:
         params:
             seed=config["seed"],
             sim=config["simulate"],
-            clutter={o: OBJECTS.loc[o, "mesh_path"] for o in OTHER_OBJECTS},
+            clutter={o: OBJECTS.loc[o, "mesh_path"] for o in CLUTTER_OBJECTS},
         log:
             "logs/simulate/{session}.log",
         benchmark:

@@ -85,14 +85,21 @@ properties:
       markers_per_object: {type: integer, minimum: 3, default: 7}
       marker_diameter_mm: {type: number, exclusiveMinimum: 0, default: 3}
       turntable_deg_s: {type: number, default: 40, description: Turntable speed in the occlusion scenario.}
+      clutter:
+        type: array
+        items: {type: string, pattern: "^[a-z][a-z0-9_]{0,63}$"}
+        default: []
+        description: >-
+          Ids of the objects sheet whose meshes furnish the simulated lab (never a benchmark
+          object): clutter on the table in every sequence and in the empty-rig backgrounds, and
+          the distractor in front of the object in the occluded stability sequences. Its own list,
+          apart from objects.other: adding an object for generic training does not change the
+          recordings.
       clutter_objects:
         type: integer
         minimum: 0
         default: 4
-        description: >-
-          "Other" objects (objects.other) standing on the table as clutter in every sequence and in
-          the empty-rig backgrounds; the occluded stability sequences also put one in front of the
-          object, beside a resting hand.
+        description: How many of the clutter meshes stand on the table in a session (drawn per session).
       depth_target_distances_m:
         type: array
         items: {type: number, minimum: 0.5, maximum: 4.5}
@@ -177,8 +184,8 @@ properties:
       marker_edge_px:
         type: integer
         minimum: 0
-        default: 1
-        description: Width of the band along the render's depth edges (silhouette, self-occlusion steps) where a marker patch takes the render only if the measurement agrees with it within 2 cm, and becomes a hole otherwise (0 = trust the render everywhere, as the paper). 1 is the ring of pixels next to a step, where a time-of-flight sensor mixes the two surfaces (flying pixels).
+        default: 2
+        description: Width of the band along the render's depth edges (silhouette, self-occlusion steps) where a marker patch takes the render only if the measurement agrees with it within 2 cm, and becomes a hole otherwise (0 = trust the render everywhere, as the paper). Beyond the first ring (next to the step, where a time-of-flight sensor mixes the two surfaces) a pixel with no measurement takes the render too.
       depth_integration_ms:
         type: number
         minimum: 0

@@ -74,17 +74,20 @@ def test_telea_fills_holes_from_the_surroundings(rng):
     assert np.all(out[m] > 0) and np.abs(out[m] - 0.8).max() < 0.05
 
 
-def test_only_the_ring_next_to_a_step_distrusts_the_render_by_default(rng):
-    """A time-of-flight sensor mixes surfaces only in pixels next to a depth step (ring 1): with
-    the default band one pixel wide, the second ring takes the render whatever was measured."""
+def test_a_hole_beyond_the_first_ring_takes_the_render(rng):
+    """A time-of-flight sensor mixes surfaces only in pixels next to a depth step (ring 1): there a
+    disagreeing or missing measurement leaves a hole. In ring 2 a missing measurement is the
+    marker's hole and takes the render; a disagreeing one still leaves a hole."""
     true, rendered, meas, centre, patch = scene(rng)
     meas = meas.copy()
-    meas[63, 20], meas[63, 21] = 1.5, 1.5           # spikes in ring 1 and ring 2
+    meas[63, 20], meas[63, 21], meas[64, 20], meas[64, 21] = 0.0, 0.0, 1.5, 1.5
     uv = np.array([[20.0, 64.0]])
     fixed, _, _ = remove_markers(meas, rendered, uv, [True], window=10, noise_sigma_m=0.0)
     assert fixed[63, 20] == 0.0 and fixed[63, 21] == pytest.approx(0.8)
-    fixed2, _, _ = remove_markers(meas, rendered, uv, [True], window=10, noise_sigma_m=0.0, edge_px=2)
-    assert fixed2[63, 20] == 0.0 and fixed2[63, 21] == 0.0
+    assert fixed[64, 20] == 0.0 and fixed[64, 21] == 0.0
+    # a band one pixel wide is the first ring alone
+    fixed1, _, _ = remove_markers(meas, rendered, uv, [True], window=10, noise_sigma_m=0.0, edge_px=1)
+    assert fixed1[63, 20] == 0.0 and fixed1[64, 21] == pytest.approx(0.8)
 
 
 def test_pixels_swept_by_a_moving_edge_are_edge_pixels(rng):

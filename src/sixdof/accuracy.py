@@ -91,10 +91,10 @@ def accuracy_report(truth_root, sync_json, kinect_json, pivot_json, depth_json, 
 def marker_patch_errors(markers_npz, truth_frames_npz, correction: dict) -> dict:
     """Patch RMSE (mm) against the marker-free depth, before and after marker removal and with
     Telea inpainting, over the truth's artefact pixels that lie in the windows of the markers the
-    pipeline found visible: ``object`` = pixels on the rendered object (what the method corrects)
-    whose marker-free measurement is a surface sample, ``object_incl_mixed`` = the same with the
-    pixels where that measurement mixes two surfaces (flying pixels, moving edges), ``all`` =
-    every such pixel (background ones stay as measured). Depths are compared after the depth
+    pipeline found visible: ``object`` = pixels on the rendered object (what the method corrects),
+    ``object_surface`` = those of them whose marker-free measurement is a surface sample (not a
+    mix of two surfaces: a flying pixel, a moving edge), ``all`` = every such pixel (background
+    ones stay as measured). Depths are compared after the depth
     correction, which both sides share. ``*_missing_pct``: share of the scope's pixels left
     without depth (the marker-free measurement has one there)."""
     from .calibration import apply_depth_correction
@@ -122,7 +122,7 @@ def marker_patch_errors(markers_npz, truth_frames_npz, correction: dict) -> dict
     out["mixed_share_of_object_pct"] = float(100.0 * mixed[on].mean()) if on.any() else None
     for name in ("before", "ours", "telea"):
         x = m[f"{name}_m"][k]
-        for scope, sel in (("object", on & ~mixed), ("object_incl_mixed", on), ("all", np.ones(len(k), bool))):
+        for scope, sel in (("object", on), ("object_surface", on & ~mixed), ("all", np.ones(len(k), bool))):
             ok = sel & (x > 0)
             out[f"{name}_{scope}_rmse_mm"] = float(m_to_mm(np.sqrt(np.mean((x[ok] - clean[ok]) ** 2)))) if ok.any() else None
             out[f"{name}_{scope}_missing_pct"] = float(100.0 * np.mean(x[sel] <= 0)) if sel.any() else None
@@ -147,28 +147,28 @@ def marker_report(markers_npzs, truth_dirs, depth_json, out_csv, out_md) -> pd.D
     t = total
     md = ["# Marker removal", "",
           "Patch RMSE against the marker-free depth on the simulated rig (artefact pixels of visible markers, "
-          "after the depth correction). `object pixels`: pixels on the object, which the method corrects, where the "
-          "marker-free measurement is a surface sample; `incl. mixed`: also the pixels where that measurement mixes "
-          "two surfaces (flying pixels at depth steps, edges moving during the depth integration; "
-          f"{t['mixed_share_of_object_pct']:.1f} % of the object pixels), a random mix no method restores; `all`: "
+          "after the depth correction). `object pixels`: pixels on the object, which the method corrects; `surface "
+          "samples only`: those where the marker-free measurement does not mix two surfaces (flying pixels at depth "
+          "steps and edges moving during the depth integration are "
+          f"{t['mixed_share_of_object_pct']:.1f} % of the object pixels: a random mix no method restores); `all`: "
           "background pixels of the patches too, which it leaves as measured.", "",
           "| | before | ours (render + noise) | Telea inpainting | paper before -> after |", "|---|---:|---:|---:|---:|",
           f"| patch RMSE, object pixels (mm) | {t['before_object_rmse_mm']:.1f} | {t['ours_object_rmse_mm']:.1f} | "
           f"{t['telea_object_rmse_mm']:.1f} | 139.8 -> 4.7 |",
-          f"| patch RMSE, object pixels incl. mixed (mm) | {t['before_object_incl_mixed_rmse_mm']:.1f} | "
-          f"{t['ours_object_incl_mixed_rmse_mm']:.1f} | {t['telea_object_incl_mixed_rmse_mm']:.1f} | |",
+          f"| patch RMSE, object pixels, surface samples only (mm) | {t['before_object_surface_rmse_mm']:.1f} | "
+          f"{t['ours_object_surface_rmse_mm']:.1f} | {t['telea_object_surface_rmse_mm']:.1f} | |",
           f"| patch RMSE, all patch pixels (mm) | {t['before_all_rmse_mm']:.1f} | {t['ours_all_rmse_mm']:.1f} | "
           f"{t['telea_all_rmse_mm']:.1f} | |",
           f"| missing pixels in patches, object (%) | {t['before_object_missing_pct']:.1f} | {t['ours_object_missing_pct']:.1f} | "
           f"{t['telea_object_missing_pct']:.1f} | |",
           "", f"Share of object pixels corrected: {t['corrected_share_of_object_px_pct']:.1f} % (paper: 3.4 %).",
           "", "Medians over the sequences; per-sequence values are in markers.csv. Per scenario:", "",
-          "| scenario | sequences | patch RMSE, object (mm) | incl. mixed (mm) | missing, object (%) | corrected share (%) |",
+          "| scenario | sequences | patch RMSE, object (mm) | surface samples only (mm) | missing, object (%) | corrected share (%) |",
           "|---|---:|---:|---:|---:|---:|"]
     scen = df["sequence"].str.split("-", n=1).str[1].str.split("_").str[0]
     for sc, g in df[:-1].groupby(scen[:-1], sort=False):
         md.append(f"| {sc} | {len(g)} | {g['ours_object_rmse_mm'].median():.1f} | "
-                  f"{g['ours_object_incl_mixed_rmse_mm'].median():.1f} | {g['ours_object_missing_pct'].median():.1f} | "
+                  f"{g['ours_object_surface_rmse_mm'].median():.1f} | {g['ours_object_missing_pct'].median():.1f} | "
                   f"{g['corrected_share_of_object_px_pct'].median():.1f} |")
     atomic.write_text(out_md, "\n".join(md) + "\n")
     return df

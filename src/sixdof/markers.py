@@ -72,14 +72,16 @@ def depth_edges(rendered_m, step_m: float = 0.03, width_px: int = 2):
 
 def remove_markers(depth_m, rendered_m, marker_px, visible, window: int = 10, noise_sigma_m: float = 0.001,
                    rng: np.random.Generator | None = None, occluder_m: float = 0.02, edge_tol_m: float = 0.02,
-                   edge_px: int = 1, swept=None):
+                   edge_px: int = 2, swept=None):
     """Replace the object pixels around each visible marker by the rendered object depth plus
     Gaussian noise (``noise_sigma_m``); edge pixels of the render keep the render only where the
     measurement is within ``edge_tol_m`` of it, and become holes otherwise (``edge_px``: the
-    band's width, 0 to trust the render everywhere as the paper does; 1, the default, is the ring
-    of pixels next to a depth step, where a time-of-flight sensor mixes the two surfaces).
-    ``swept`` (bool image, optional) marks pixels that a moving edge crossed during the depth
-    integration (:func:`swept_by_motion`): they are treated as edge pixels. Returns
+    band's width, 0 to trust the render everywhere as the paper does). In the band but not in its
+    first ring (the pixels next to the depth step, where a time-of-flight sensor mixes the two
+    surfaces), a pixel with no measurement at all also takes the render: the hole is the
+    marker's, and the silhouette is known to a fraction of a pixel. ``swept`` (bool image,
+    optional) marks pixels that a moving edge crossed during the depth integration
+    (:func:`swept_by_motion`): they are edge pixels of the first kind. Returns
     ``(corrected depth, corrected mask, windows)``: the mask holds every pixel changed (filled
     or emptied), ``windows`` the union of the visible markers' patches (object and background)."""
     rng = rng or np.random.default_rng(0)
@@ -103,6 +105,11 @@ def remove_markers(depth_m, rendered_m, marker_px, visible, window: int = 10, no
         if swept is not None:
             edge = edge | (mask & swept)
         fill = mask & ~(edge & ~agree)
+        if edge_px > 1:
+            # beyond the ring next to the step (where the sensor mixes surfaces), a missing
+            # measurement is no evidence against the render: the hole is the marker's
+            ring = depth_edges(rendered_m, width_px=1)
+            fill |= mask & edge & ~ring & (out <= 0) & (~swept if swept is not None else True)
         n = int(fill.sum())
         out[fill] = rendered_m[fill] + rng.normal(0.0, noise_sigma_m, n).astype(np.float32)
         out[mask & ~fill] = 0.0

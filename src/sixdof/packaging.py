@@ -30,7 +30,7 @@ def _j(p):
 
 
 def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, gt_table, mesh_path, out_zarr,
-                     out_markers_npz, out_sheet_png, window_px: int = 10, noise_mm: float = 1.0, visibility_tol_m: float = 0.01, edge_px: int = 1,
+                     out_markers_npz, out_sheet_png, window_px: int = 10, noise_mm: float = 1.0, visibility_tol_m: float = 0.01, edge_px: int = 2,
                      seed: int = 0, frames_per_shard: int = 16, config_hash: str = "", integration_ms: float = 12.0,
                      smooth_ms: float = 0.0) -> dict:
     """Package one sequence (module docstring). ``integration_ms``: the span of one depth frame's

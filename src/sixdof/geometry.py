@@ -41,6 +41,11 @@ def m_to_mm(x_m):
     return np.asarray(x_m, dtype=np.float64) * MM_PER_M
 
 
+def ms_to_s(x_ms) -> float:
+    """Milliseconds to seconds (a scalar duration): :math:`x_s = x_{ms} / 1000`."""
+    return float(x_ms) / 1000.0
+
+
 # --------------------------------------------------------------------------------------- poses
 def make_pose(R=None, t_m=None) -> np.ndarray:
     """Build ``T = [[R, t], [0, 1]]`` from a 3x3 rotation and a translation in metres.

@@ -47,7 +47,9 @@ def ground_truth(session_dir, kinect_json, sync_json, objcal_json, out_path, max
 
     from .capture import Chain
 
-    ch = Chain(session_dir, kinect_json, sync_json, smooth_s=smooth_ms / 1000.0)
+    from .geometry import ms_to_s
+
+    ch = Chain(session_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms))
     obj = ch.info["object"]
     T_obj_to_objm = np.array(json.loads(Path(objcal_json).read_text())["T_obj_to_objm"])
     t = kinect.read_timestamps(Path(session_dir) / "kinect" / "timestamps.csv")["color"]

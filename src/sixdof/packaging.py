@@ -18,7 +18,7 @@ import pandas as pd
 from . import atomic, kinect
 from .calibration import apply_depth_correction
 from .camera import PinholeToDistorted, depth_m_to_mm, depth_mm_to_m, register_depth
-from .geometry import inverse, m_to_mm, mm_to_m
+from .geometry import inverse, m_to_mm, mm_to_m, ms_to_s
 from .images import colourise_depth, write_png
 from .ground_truth import read_poses
 from .markers import inpaint_telea, remove_markers, swept_by_motion, visible_markers
@@ -46,7 +46,7 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     raw_dir = Path(raw_dir)
     rec = kinect.open_recording(raw_dir)
     calib = rec.calibration
-    chain = Chain(raw_dir, kinect_json, sync_json, smooth_s=smooth_ms / 1000.0)
+    chain = Chain(raw_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms))
     obj, seq = chain.info["object"], chain.info["sequence"]
     correction = _j(depth_json)
     T_obj_to_objm = np.array(_j(objcal_json)["T_obj_to_objm"])
@@ -59,7 +59,7 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     T_objm_knt, ok_d = chain.body_to_knt(obj, t_depth)
     T_obj_dpt = np.full_like(T_objm_knt, np.nan)
     T_obj_dpt[ok_d] = T_c2d @ T_objm_knt[ok_d] @ T_obj_to_objm
-    half_s = integration_ms / 2000.0
+    half_s = ms_to_s(integration_ms) / 2.0
     span = [chain.body_to_knt(obj, t_depth + sgn * half_s) for sgn in (-1, 1)]
     ok_span = ok_d & span[0][1] & span[1][1]
     markers_knt = chain.markers_in_knt(obj, t_depth)

@@ -26,11 +26,12 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import trimesh
 from scipy.spatial.transform import Rotation
 
 from . import atomic, kinect, scene, vicon
 from .camera import PinholeToDistorted, depth_m_to_mm, project
-from .geometry import (compose, fit_rigid, inverse, look_at, m_to_mm, make_pose, mm_to_m, pose_from_rotvec,
+from .geometry import (compose, fit_rigid, inverse, look_at, m_to_mm, make_pose, mm_to_m, ms_to_s, pose_from_rotvec,
                        transform_points)
 from .hashing import derive_seed
 from .images import colourise_depth, write_png
@@ -902,7 +903,7 @@ def _exposure_offsets(motion, body, t, exposure_s: float, intr, T_world_to_cam, 
     P = motion.poses(np.array([t - exposure_s / 2, t + exposure_s / 2]))
     if "obj" not in P or np.array_equal(P["obj"][0], P["obj"][1]):
         return np.zeros(1), np.zeros(2)
-    box = trimesh_box_corners(body.mesh)
+    box = trimesh.bounds.corners(body.mesh.bounds)
     uv = [project(transform_points(T_world_to_cam @ P["obj"][k], box), intr)[0] for k in (0, 1)]
     d = uv[1] - uv[0]
     longest = float(np.nanmax(np.linalg.norm(d, axis=1)))
@@ -928,12 +929,6 @@ def _smear(img, changed, step_px):
     out = cv2.filter2D(img, -1, k, borderType=cv2.BORDER_REPLICATE)
     near = cv2.dilate(changed.astype(np.uint8), np.ones((2 * half + 1, 2 * half + 1), np.uint8)) > 0
     return np.where(near[..., None], out, img)
-
-
-def trimesh_box_corners(mesh) -> np.ndarray:
-    """(8, 3) corners of a mesh's axis-aligned bounding box, in its frame."""
-    lo, hi = mesh.bounds
-    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
 
 
 def _object_key(body) -> str:
@@ -974,7 +969,7 @@ def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, 
     depth_cam = _Compositor(r, light, static, sensor.pinhole, rgb=False)
     pool, writes = ThreadPoolExecutor(max_workers=1), []  # PNG encoding overlaps rendering
     mk = motion.mesh_keys
-    exposure_s, integration_s = s["color_exposure_ms"] / 1000.0, s["depth_integration_ms"] / 1000.0
+    exposure_s, integration_s = ms_to_s(s["color_exposure_ms"]), ms_to_s(s["depth_integration_ms"])
     blur_samples = []
     for i in range(n):
         T_w2c = inverse(Pc["knt"][i])

@@ -29,6 +29,7 @@ localrules:
     import_release,
     synth,
     train,
+    pretrain,
     evaluate,
     gather_models_info,
     dataset_index,

@@ -25,7 +25,7 @@ simulate:
   clutter: [ycb_003_cracker_box, ycb_006_mustard_bottle, ycb_025_mug, ycb_035_power_drill, ycb_077_rubiks_cube, lmo_ape]
 synth:
   # sized for 2 CPU cores: small crops, a few thousand pairs per object (the paper: 150 px, 200k)
-  pairs_per_object: 1200
+  pairs_per_object: 3000
   crop_px: 48
   sampler: paper
   dt_mm: 30
@@ -36,11 +36,11 @@ synth:
 train:
   architecture: garon2018
   width: 0.25
-  # 3 epochs of at most 1200 pairs, multi-object models included (the paper: 25 epochs, 200k pairs
+  # 3 epochs of at most 3000 pairs (cosine learning-rate decay), multi-object models included (the paper: 25 epochs, 200k pairs
   # per object): the run's largest stage after the simulator, held to the 30-minute budget
   epochs: 3
   batch_size: 64
-  max_pairs_per_epoch: 1200
+  max_pairs_per_epoch: 3000
   threads: 1
 models:
   # Table 2 on one object, Dt and Dr one at a time (the paper: 11 objects, Dt 10-50 mm, Dr 15-35 degrees)

@@ -97,7 +97,8 @@ RELEASE_SEQUENCES = (release_sequences(config["exchange"]["release_dir"], SEQUEN
 
 
 # ------------------------------------------------------------------ training pairs and models
-from sixdof.training import dataset_name, dataset_spec, datasets_of, model_plan, parse_dataset_name
+from sixdof.training import (dataset_name, dataset_spec, datasets_of, model_dir, model_plan, parse_dataset_name,
+                             trained_models)
 
 MODEL_PLAN = model_plan(config["models"], config["synth"], config["train"], BENCHMARK_OBJECTS, OTHER_OBJECTS)
 DATASETS = datasets_of(MODEL_PLAN)
@@ -131,9 +132,15 @@ def pair_spec(wildcards):
 
 
 def model_stores(wildcards):
-    if wildcards.model not in MODEL_PLAN:
-        raise ValueError(f"unknown model {wildcards.model!r}; the plan has {sorted(MODEL_PLAN)}")
+    if wildcards.model not in MODEL_PLAN or MODEL_PLAN[wildcards.model].get("use"):
+        raise ValueError(f"model {wildcards.model!r} is not trained by this run; it trains {trained_models(MODEL_PLAN)}")
     return [f"results/synth/{d}.zarr" for d in MODEL_PLAN[wildcards.model]["datasets"]]
+
+
+def model_init(wildcards):
+    """The model a fine-tuned model starts from (train.init: pretrained), else nothing."""
+    init = MODEL_PLAN[wildcards.model].get("init")
+    return [init] if init else []
 
 
 # ------------------------------------------------------------------------------ evaluation
@@ -160,7 +167,7 @@ def tracker_model(wildcards):
     entry = TRACKERS[wildcards.tracker]
     if wildcards.object not in entry["objects"]:
         raise ValueError(f"tracker {wildcards.tracker!r} does not track {wildcards.object!r}")
-    return [f"results/models/{entry['models'][wildcards.object]}"] if entry["kind"] == "deep" else []
+    return [model_dir(MODEL_PLAN, entry["models"][wildcards.object])] if entry["kind"] == "deep" else []
 
 
 def sequence_stores(wildcards):

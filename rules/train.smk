@@ -3,7 +3,8 @@
 
 rule train_model:
     input:
-        model_stores,
+        stores=model_stores,
+        init=model_init,
     output:
         model=directory("results/models/{model}"),
         curve=report("results/training/{model}.png", category="Training", caption="../docs/report/training_curve.rst"),
@@ -31,4 +32,30 @@ rule train_model:
 
 rule train:
     input:
-        expand("results/models/{model}", model=MODEL_PLAN),
+        expand("results/models/{model}", model=trained_models(MODEL_PLAN)),
+
+
+# The pretrained generic model (config/pretrain.yaml): the model and its provenance, to copy into
+# data/pretrained/ (README, "Pretrained model"); train.init: pretrained starts from it.
+rule export_pretrained:
+    input:
+        "results/models/generic",
+    output:
+        directory("results/pretrained/generic"),
+    params:
+        config_files=lambda wc: [str(f) for f in workflow.configfiles],
+    log:
+        "logs/train/export_pretrained.log",
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    conda:
+        "../envs/sixdof.yaml"
+    script:
+        "../workflow_scripts/export_pretrained.py"
+
+
+rule pretrain:
+    input:
+        "results/pretrained/generic",

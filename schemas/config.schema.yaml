@@ -240,6 +240,8 @@ properties:
           blur: {type: number, minimum: 0, maximum: 1, default: 0.3}
           kinect_depth: {type: number, minimum: 0, maximum: 1, default: 0.7}
           dropout: {type: number, minimum: 0, maximum: 1, default: 0.3}
+          holes: {type: number, minimum: 0, default: 1.0, description: "Scale of the Kinect V2 hole model on the object (sixdof.synth.KINECT_HOLES, measured on the packaged sequences); 0 = no holes."}
+          near_background: {type: number, minimum: 0, maximum: 1, default: 0.5, description: Probability that the background crop stands 0-150 mm behind the object (a supporting surface) rather than 150-500 mm.}
   train:
     type: object
     additionalProperties: false
@@ -251,6 +253,18 @@ properties:
       epochs: {type: integer, minimum: 1, default: 25}
       batch_size: {type: integer, minimum: 2, default: 128}
       lr: {type: number, exclusiveMinimum: 0, default: 0.001}
+      init:
+        type: string
+        enum: [scratch, pretrained]
+        default: scratch
+        description: >-
+          'pretrained': the specific, multi-object and leave-one-out models start from the weights in
+          train.pretrained (fine-tuning), and the generic model is that pretrained model itself (it has
+          seen no benchmark object; config/pretrain.yaml makes it). 'scratch': every model starts from
+          random weights.
+      finetune_lr: {type: number, exclusiveMinimum: 0, default: 0.0003, description: Peak learning rate of the models fine-tuned from the pretrained one (train.init pretrained).}
+      pretrained: {type: string, default: data/pretrained/generic, description: "The pretrained generic model (a saved model folder) that train.init: pretrained starts from."}
+      lr_schedule: {type: string, enum: [cosine, constant], default: cosine, description: "Learning rate per optimiser step: a 2 % linear warm-up then a cosine decay to 0 over all epochs, or constant (sixdof.training.learning_rate)."}
       weight_decay: {type: number, minimum: 0, default: 1.0e-6}
       val_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1}
       max_pairs_per_epoch: {type: [integer, "null"], minimum: 1, default: null, description: "Cap on the pairs one epoch visits (a random subset each epoch); null = all."}

@@ -112,13 +112,23 @@ def test_crop_image_samples_the_rays_of_the_cropped_intrinsics():
 
 
 def test_shading_known_answer():
+    """pyrender's dielectric at the centre of a wall facing the camera, lit along the view axis:
+    n = v = l = h, F = f0 = 0.04, G = 1, D = 1 / (pi a^2) with a = r^2 (r = 0.8)."""
     intr = Intrinsics(100.0, 100.0, 15.5, 15.5, 32, 32)
     depth = np.full((32, 32), 0.5, np.float32)                     # a wall facing the camera
     albedo = np.full((32, 32, 3), 100, np.uint8)
+    a2 = 0.8 ** 4
+    spec = 0.04 * (1 / (np.pi * a2)) / (4 + 0.001)
+    diffuse = 0.96 * 0.96 / np.pi
+    lin = ((100 / 255 + 0.055) / 1.055) ** 2.4                     # the sRGB texture decoded
+    textured = 255 * (0.2 * lin + 2.0 * (diffuse * lin + spec)) ** (1 / 2.2)
+    vertex = 255 * (100 / 255 * (0.2 + 2.0 * (diffuse + spec))) ** (1 / 2.2)
     out = shade(albedo, depth, intr, direction_cam=(0, 0, 1), intensity=2.0, ambient=0.2)
-    assert np.abs(out[8:24, 8:24].astype(float) - 100 * (0.2 + 2.0 / np.pi)).max() <= 1.0
-    side = shade(albedo, depth, intr, direction_cam=(1, 0, 0), intensity=2.0, ambient=0.2)  # grazing light
-    assert np.abs(side[8:24, 8:24].astype(float) - 20).max() <= 1.0
+    assert np.abs(out[12:20, 12:20].astype(float) - textured).max() <= 1.0
+    out_v = shade(albedo, depth, intr, direction_cam=(0, 0, 1), intensity=2.0, ambient=0.2, srgb=False)
+    assert np.abs(out_v[12:20, 12:20].astype(float) - vertex).max() <= 1.0
+    side = shade(albedo, depth, intr, direction_cam=(1, 0, 0), intensity=2.0, ambient=0.2)  # grazing: ambient only
+    assert np.abs(side[8:24, 8:24].astype(float) - 255 * (0.2 * lin) ** (1 / 2.2)).max() <= 1.0
     # a batch with per-image intrinsics and lights equals image-by-image shading
     tilted = depth + np.linspace(0, 0.05, 32, dtype=np.float32)[None, :]
     other = Intrinsics(80.0, 90.0, 14.0, 17.0, 32, 32)
@@ -127,6 +137,79 @@ def test_shading_known_answer():
                   ambient=np.array([0.2, 0.4]), color=np.array([[1, 1, 1.0], [1, 0.9, 0.8]]))
     one = shade(albedo, tilted, other, direction_cam=(0.3, 0.2, 1.0), intensity=3.0, ambient=0.4, color=(1, 0.9, 0.8))
     assert np.array_equal(batch[0], out) and np.array_equal(batch[1], one)
+
+
+@pytest.mark.parametrize("obj", ["dragon", "dog"])   # a textured mesh and a vertex-coloured one
+def test_shading_matches_the_lit_renders_of_the_captures(obj, data_dir):
+    """A different method: pyrender's own lit pass (what the simulated Kinect sees) against
+    shade() on the unlit tiles, same light; only the normals differ (vertex against depth)."""
+    from sixdof.meshes import load_mesh, mesh_info
+    from sixdof.render import Light, get_renderer
+
+    r = get_renderer()
+    mesh = load_mesh(data_dir / f"objects/{obj}/model.ply")
+    r.add_mesh(f"shade_{obj}", mesh)
+    w = mesh_info(mesh)["width_m"]
+    T = sphere_poses(np.random.default_rng(3), 6, (0.8, 0.9))
+    crops = crop_windows(T, w, 0.1, SYNTH_CAMERA, 96)
+    L = Light(direction_cam=(0.3, 0.8, 0.6), intensity=3.0, ambient=0.4)
+    alb, dep, msk = r.render_tiles(f"shade_{obj}", T, crops)
+    ours = shade(alb, dep, crops, direction_cam=L.direction_cam, intensity=L.intensity, ambient=L.ambient,
+                 srgb=r.albedo_is_srgb(f"shade_{obj}"))
+    for i in range(len(T)):
+        lit = r.render_crop([(f"shade_{obj}", T[i])], SYNTH_CAMERA, object_crop_window(T[i, :3, 3], w * 1.1, SYNTH_CAMERA),
+                            96, light=L)
+        both = (lit.mask > 0) & msk[i]
+        assert np.abs(lit.rgb[both].mean(0) - ours[i][both].mean(0)).max() < 6.0
+        assert np.median(np.abs(lit.rgb[both].astype(float) - ours[i][both])) < 6.0
+
+
+def test_crop_mesh_renders_as_the_full_mesh(data_dir):
+    """The decimated copy drawn into training crops: same silhouette, depth and colour as the
+    full (textured) mesh at the crop's resolution."""
+    from sixdof.meshes import FACES_PER_CROP_PIXEL, crop_mesh, load_mesh, mesh_info
+    from sixdof.render import get_renderer
+
+    r = get_renderer()
+    full = load_mesh(data_dir / "objects/dragon/model.ply")
+    small = crop_mesh(full, 48)
+    assert len(small.faces) <= FACES_PER_CROP_PIXEL * 48 ** 2 < len(full.faces)
+    assert small.visual.kind == "vertex" and small.metadata["albedo_srgb"] and crop_mesh(full, 150) is full
+    r.add_mesh("cm_full", full)
+    r.add_mesh("cm_small", small)
+    assert r.albedo_is_srgb("cm_full") and r.albedo_is_srgb("cm_small")
+    T = sphere_poses(np.random.default_rng(4), 32, (0.4, 1.5))
+    crops = crop_windows(T, mesh_info(full)["width_m"], 0.1, SYNTH_CAMERA, 48)
+    a1, d1, m1 = r.render_tiles("cm_full", T, crops)
+    a2, d2, m2 = r.render_tiles("cm_small", T, crops)
+    both = m1 & m2
+    assert both.sum() / (m1 | m2).sum() > 0.97
+    assert np.median(np.abs(d1 - d2)[both]) < 0.5e-3
+    assert np.abs(a1[m1].mean(0) - a2[m2].mean(0)).max() < 4.0
+
+
+def test_kinect_holes_follow_the_measured_rates(rng):
+    from sixdof.synth import FAR_M, KINECT_HOLES, kinect_holes
+
+    S = 200
+    mask = np.zeros((S, S), bool)
+    mask[20:180, 20:180] = True
+    rel = np.zeros((S, S), np.float32)
+    cos = np.ones((S, S), np.float32)
+    cos[:, 100:] = np.cos(np.deg2rad(85.0))                          # right half at grazing incidence
+    out = kinect_holes(rng, rel, mask, cos)
+    hole = out >= FAR_M
+    assert not hole[~mask].any() and (rel == 0).all()                # only the object, a new array
+    edge = mask & ~np.pad(np.ones((156, 156), bool), 22)             # within 2 px of the silhouette
+    front, graze = mask & ~edge, mask & ~edge
+    front[:, 100:], graze[:, :100] = False, False
+    h = KINECT_HOLES
+    expect = {"edge": h["edge"], "front": h["base"], "graze": h["base"] + h["grazing"] * 25 / 30}
+    # single pixels at p/2 plus 2 x 2 blocks started at p/8: 1 - (1 - p/2)(1 - p/8)^4, about p
+    for name, sel in (("edge", edge), ("front", front), ("graze", graze)):
+        p = expect[name]
+        assert hole[sel].mean() == pytest.approx(1 - (1 - p / 2) * (1 - p / 8) ** 4, abs=0.02), name
+    assert kinect_holes(rng, rel, mask, cos, scale=0.0) is rel
 
 
 def test_relative_depth_and_kinect_resolution():

@@ -7,8 +7,8 @@ import torch
 from safetensors.torch import load_file
 
 from sixdof.synth import PairSpec, synthesize
-from sixdof.training import (PairData, _evaluate, dataset_name, load_model, model_plan, parse_dataset_name,
-                             train_model)
+from sixdof.training import (OUTPUTS, PairData, _evaluate, dataset_name, learning_rate, load_model, model_plan,
+                             output_correlations, parse_dataset_name, train_model)
 
 NET = {"architecture": "garon2018", "width": 0.125}
 
@@ -37,11 +37,55 @@ def test_tiny_training_lowers_the_validation_loss(store, tmp_path):
     # the saved weights are the best epoch's: evaluating them again gives its validation loss
     data = PairData([store], 0.2, 5)
     net, meta = load_model(tmp_path / "m")
-    assert _evaluate(net, data, data.mean, data.std, "cpu", 16) == pytest.approx(summary["best_val_loss"], rel=1e-5)
+    val, corr = _evaluate(net, data, data.mean, data.std, "cpu", 16)
+    assert val == pytest.approx(summary["best_val_loss"], rel=1e-5)
+    assert corr == pytest.approx(summary["val_correlation"]) and sorted(corr) == sorted(OUTPUTS)
+    assert meta["training"]["val_correlation"] == summary["val_correlation"]
+    assert meta["training"]["samples_seen"] == sum(x["pairs"] for x in h) and len(meta["training"]["config_hash"]) > 8
+    # the learning rate decayed over the run (cosine schedule)
+    assert h[-1]["lr_end"] < 0.05 * 1e-3 < h[0]["lr_end"]
     assert summary["n_val"] == round(0.2 * 256) and summary["n_train"] == 256 - summary["n_val"]
     assert meta["objects"] == ["lego"] and meta["dt_m"] == 0.02 and meta["crop_px"] == 32
     assert meta["network"]["input_px"] == 32 and len(meta["mean"]) == 8
     assert not net.training
+
+
+def test_fine_tuning_starts_from_the_pretrained_model(store, tmp_path):
+    train(store, tmp_path / "base", epochs=4)
+    scratch = train(store, tmp_path / "scratch", epochs=1)
+    tuned = train(store, tmp_path / "tuned", epochs=1, init_model=tmp_path / "base", lr=1e-4)
+    assert tuned["history"][0]["val_loss"] < scratch["history"][0]["val_loss"]
+    _, meta = load_model(tmp_path / "tuned")
+    _, base = load_model(tmp_path / "base")
+    assert meta["training"]["init"]["config_hash"] == base["training"]["config_hash"]
+    assert meta["mean"] == base["mean"]                           # the inputs the pretrained model learnt on
+    with pytest.raises(ValueError, match="network"):
+        train_model([store], tmp_path / "wide", {"architecture": "garon2018", "width": 0.25}, epochs=1, batch_size=16,
+                    device="cpu", init_model=tmp_path / "base")
+
+
+def test_learning_rate_schedule():
+    total, lr = 1000, 1e-3
+    lrs = [learning_rate(k, total, lr) for k in range(total)]
+    assert lrs[0] == pytest.approx(lr / 20) and lrs[19] == pytest.approx(lr)          # 2 % warm-up
+    assert max(lrs) == pytest.approx(lr) and lrs[-1] == pytest.approx(0.0, abs=1e-12)
+    mid = 20 + (total - 21) // 2
+    assert lrs[mid] == pytest.approx(lr / 2, rel=0.01)                                 # half-way down
+    assert all(a >= b for a, b in zip(lrs[19:], lrs[20:]))
+    assert learning_rate(500, total, lr, "constant") == lr
+    with pytest.raises(ValueError, match="schedule"):
+        learning_rate(0, total, lr, "step")
+
+
+def test_output_correlations_known_answers(rng):
+    y = rng.normal(size=(500, 6))
+    p = y.copy()
+    p[:, 1] = -3 * y[:, 1] + 2                   # perfectly anti-correlated, any scale or offset
+    p[:, 2] = rng.normal(size=500)                # unrelated
+    p[:, 3] = 0.0                                 # constant
+    c = output_correlations(p, y)
+    assert c["tx"] == pytest.approx(1.0) and c["ty"] == pytest.approx(-1.0) and abs(c["tz"]) < 0.15
+    assert np.isnan(c["rx"]) and c["rz"] == pytest.approx(np.corrcoef(p[:, 5], y[:, 5])[0, 1])
 
 
 def test_resumed_run_ends_as_an_uninterrupted_one(store, tmp_path):
@@ -80,6 +124,23 @@ TRAIN = {"architecture": "garon2018", "width": 0.25, "lr": 1e-3}
 MODELS = {"specific": True, "multi": True, "generic": True, "loo": True,
           "sweep": {"objects": ["a"], "dt_mm": [10, 30], "dr_deg": [15, 25]},
           "garon2017": {"sampler": "uniform2017", "dt_mm": 20, "dr_deg": 10, "width": 1.0, "lr": 0.005}}
+
+
+def test_a_pretrained_plan_fine_tunes_and_uses_the_generic_model():
+    from sixdof.training import datasets_of, model_dir, trained_models
+
+    synth = {"sampler": "paper", "dt_mm": 30, "dr_deg": 20}
+    train_cfg = {"architecture": "garon2018", "width": 0.25, "lr": 1e-3, "finetune_lr": 3e-4, "init": "pretrained",
+                 "pretrained": "data/pretrained/generic"}
+    models = {"specific": True, "multi": True, "generic": True, "loo": True, "sweep": {}, "garon2017": {"enabled": False}}
+    plan = model_plan(models, synth, train_cfg, ["a", "b"], ["x", "y"])
+    assert plan["generic"]["use"] == "data/pretrained/generic" and "generic" not in trained_models(plan)
+    assert model_dir(plan, "generic") == "data/pretrained/generic" and model_dir(plan, "multi") == "results/models/multi"
+    for m in ("specific_a", "specific_b", "multi", "loo_a", "loo_b"):
+        assert plan[m]["init"] == "data/pretrained/generic" and plan[m]["lr"] == 3e-4
+    assert set(datasets_of(plan)) >= {dataset_name(o, "paper", 30, 20) for o in "abxy"}
+    scratch = model_plan(models, synth, {**train_cfg, "init": "scratch"}, ["a", "b"], ["x", "y"])
+    assert not any("init" in m or "use" in m for m in scratch.values()) and scratch["multi"]["lr"] == 1e-3
 
 
 def test_model_plan_and_what_a_new_object_changes():

@@ -130,6 +130,30 @@ def decimate(mesh: trimesh.Trimesh, max_faces: int) -> trimesh.Trimesh:
     return out
 
 
+# faces of a mesh drawn into crops of S x S pixels: at most this many per crop pixel (an object
+# fills at most S^2 pixels; two faces per pixel keep the silhouette within a pixel)
+FACES_PER_CROP_PIXEL = 2
+
+
+def crop_mesh(mesh: trimesh.Trimesh, crop_px: int) -> trimesh.Trimesh:
+    """The copy of an object's mesh that training pairs and render-and-compare trackers draw
+    into ``crop_px`` crops: decimated (:func:`decimate`) to at most
+    ``FACES_PER_CROP_PIXEL * crop_px**2`` faces when it has more. A UV-textured mesh is baked to
+    vertex colours first (the texture sampled at each vertex, duplicate seam vertices merged) and
+    keeps ``metadata["albedo_srgb"] = True``: its colours are still sRGB-encoded texture values
+    (:meth:`sixdof.render.Renderer.albedo_is_srgb`). Both sides of a tracker's comparison
+    (its training pairs and its renders) use this same copy."""
+    max_faces = FACES_PER_CROP_PIXEL * int(crop_px) ** 2
+    if len(mesh.faces) <= max_faces:
+        return mesh
+    out = mesh.copy()
+    if out.visual.kind == "texture":
+        out.visual = out.visual.to_color()
+        out.metadata["albedo_srgb"] = True
+    out.merge_vertices()
+    return decimate(out, max_faces)
+
+
 def write_normalised(mesh: trimesh.Trimesh, out_dir, texture_px: int = 1024, jpeg_quality: int = 90) -> Path:
     """Write ``model.ply`` (binary, metres, normals, vertex colours or UVs) and ``texture.jpg``
     (a texture resized to at most ``texture_px``) into ``out_dir``; atomic per file."""

@@ -112,6 +112,7 @@ class Renderer:
         self._light_node = self.scene.add(pyrender.DirectionalLight(intensity=3.0))
         self._nodes: dict[str, object] = {}
         self._sources: dict[str, tuple] = {}    # key -> (trimesh, smooth), for the instanced copy
+        self._srgb: dict[str, bool] = {}        # key -> albedo is an sRGB texture (albedo_is_srgb)
         self._hulls: dict[str, np.ndarray] = {}  # key -> convex-hull vertices, object frame (m)
         self._instanced: dict[str, dict] = {}   # key -> instanced copy of the mesh (render_tiles)
         self._park = np.eye(4)
@@ -128,7 +129,9 @@ class Renderer:
             inst = self._instanced.pop(key, None)
             if inst is not None:
                 self.scene.remove_node(inst["node"])
-        pm = self._pr.Mesh.from_trimesh(mesh, smooth=smooth)
+        pm = _pyrender_mesh(self._pr, mesh, smooth)
+        self._srgb[key] = all(m.metadata.get("albedo_srgb", m.visual.kind == "texture")
+                              for m in (mesh if isinstance(mesh, (list, tuple)) else [mesh]))
         if isinstance(mesh, (list, tuple)):
             import trimesh
 
@@ -142,6 +145,13 @@ class Renderer:
 
     def has_mesh(self, key: str) -> bool:
         return key in self._nodes
+
+    def albedo_is_srgb(self, key: str) -> bool:
+        """Whether the unlit colour of ``key`` (:meth:`render_tiles`) is sRGB-encoded (a texture,
+        which the lit shader linearises, or a mesh whose ``metadata["albedo_srgb"]`` says so:
+        :func:`sixdof.meshes.crop_mesh`) or linear (vertex colours, which the lit shader takes as
+        they are); :func:`sixdof.synth.shade` needs to know."""
+        return self._srgb[key]
 
     # ---------------------------------------------------------------------------- render
     def render(self, objects, intr: Intrinsics, light: Light | None = None, rgb: bool = True,
@@ -306,7 +316,7 @@ class Renderer:
                 self.scene.remove_node(inst["node"])
             cap = max(64, 1 << int(np.ceil(np.log2(n))))
             mesh, smooth = self._sources[key]
-            pm = pr.Mesh.from_trimesh(mesh, smooth=smooth, poses=np.repeat(self._park[None], cap, 0))
+            pm = _pyrender_mesh(pr, mesh, smooth, poses=np.repeat(self._park[None], cap, 0))
             inst = {"node": self.scene.add(pm, name=f"{key}__instanced"), "mesh": pm, "capacity": cap}
             self._instanced[key] = inst
         data = np.repeat(self._park[None], inst["capacity"], 0)
@@ -350,6 +360,24 @@ class Renderer:
 
     def close(self) -> None:
         self._renderer.delete()
+
+
+# Every surface is one material: a rough dielectric whose albedo is its texture or vertex colours
+# (pyrender's metallic-roughness model with metallic 0, base colour factor 1). pyrender's own
+# defaults would make a textured mesh a rough metal with a 0.4 base factor, and a vertex-coloured
+# one 20 % metallic. sixdof.synth.shade reproduces this model on the unlit tiles.
+MATERIAL_ROUGHNESS = 0.8
+
+
+def _pyrender_mesh(pr, mesh, smooth: bool, poses=None):
+    """``pyrender.Mesh`` of a trimesh mesh (or a list of them), every primitive given the
+    project's material (:data:`MATERIAL_ROUGHNESS`, metallic 0, base colour factor 1)."""
+    pm = pr.Mesh.from_trimesh(mesh, smooth=smooth, poses=poses)
+    for prim in pm.primitives:
+        m = prim.material
+        m.metallicFactor, m.roughnessFactor = 0.0, MATERIAL_ROUGHNESS
+        m.baseColorFactor = np.ones(4)
+    return pm
 
 
 def get_renderer(msaa: bool = True, raster_threads: int | None = None) -> Renderer:

@@ -63,6 +63,8 @@ class PairSpec:
         "blur": 0.3,             # probability of a Gaussian blur (sigma up to 1 px)
         "kinect_depth": 0.7,     # probability of resampling depth to the Kinect V2's resolution
         "dropout": 0.3,          # probability of dropping one modality (RGB or depth) of B
+        "holes": 1.0,            # scale of the Kinect V2 hole model (KINECT_HOLES); 0 = none
+        "near_background": 0.5,  # probability that the background stands within 150 mm behind the object
     })
 
     def __post_init__(self):
@@ -193,23 +195,83 @@ def depth_normals(depth_m, intr) -> np.ndarray:
     return n.astype(np.float32)
 
 
+def srgb_to_linear(x):
+    """The sRGB decoding curve on values in [0, 1]: :math:`x / 12.92` below 0.04045, else
+    :math:`((x + 0.055) / 1.055)^{2.4}` (as pyrender's shader decodes textures)."""
+    x = np.asarray(x, np.float32)
+    return np.where(x < 0.04045, x / np.float32(12.92), ((x + np.float32(0.055)) / np.float32(1.055)) ** np.float32(2.4))
+
+
+def view_directions(depth_m, intr) -> np.ndarray:
+    """Unit vectors (..., H, W, 3) from each pixel's surface point towards the camera,
+    :math:`-((u - c_x)/f_x, (v - c_y)/f_y, 1) / |\\cdot|`, for one image or a batch
+    (:func:`depth_normals`'s conventions)."""
+    depth_m = np.asarray(depth_m)
+    fx, fy, cx, cy = _intrinsic_arrays(intr, depth_m.ndim)
+    H, W = depth_m.shape[-2:]
+    u, v = np.meshgrid(np.arange(W, dtype=np.float32), np.arange(H, dtype=np.float32))
+    one = np.ones(depth_m.shape, np.float32)
+    view = -np.stack([(u - cx) / fx * one, (v - cy) / fy * one, one], axis=-1)
+    return view / np.linalg.norm(view, axis=-1, keepdims=True)
+
+
+def _dot(a, b):
+    """Dot products over the last axis (of size 3)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+def cos_incidence(depth_m, intr, normals=None) -> np.ndarray:
+    """:math:`|n \\cdot v|` per pixel (1 facing the camera, 0 grazing) of rendered z-depth;
+    ``normals``: :func:`depth_normals` of it, when already computed."""
+    n = depth_normals(depth_m, intr) if normals is None else normals
+    return np.abs(_dot(n, view_directions(depth_m, intr)))
+
+
 def shade(albedo, depth_m, intr, direction_cam=(0.0, 0.3, 1.0), intensity=3.0, ambient=0.35,
-          color=(1.0, 1.0, 1.0)) -> np.ndarray:
-    """Lambertian shading of an unlit render, as pyrender's diffuse term with one directional light
-    shining along ``direction_cam``: :math:`c = a\\,(k_a + \\frac{I}{\\pi} \\max(0, -n \\cdot l))`.
+          color=(1.0, 1.0, 1.0), srgb: bool = True, normals=None) -> np.ndarray:
+    """The lit colour pyrender gives the project's material (:data:`sixdof.render.MATERIAL_ROUGHNESS`,
+    a rough dielectric) under one directional light along ``direction_cam`` plus ambient, computed
+    from an unlit render (:meth:`sixdof.render.Renderer.render_tiles`).
+
+    With :math:`n` the surface normal (:func:`depth_normals`), :math:`v` towards the camera,
+    :math:`l` towards the light, :math:`h = (l + v) / |l + v|`, roughness :math:`r`, base colour
+    :math:`b`: Fresnel :math:`F = f_0 + (1 - f_0)(1 - v\\cdot h)^5` with :math:`f_0 = 0.04`,
+    Smith :math:`G = g(n\\cdot v)\\,g(n\\cdot l)`, :math:`g(x) = x / (x (1 - k) + k)`,
+    :math:`k = (r + 1)^2 / 8`, GGX :math:`D = a^2 / (\\pi ((n\\cdot h)^2 (a^2 - 1) + 1)^2)`,
+    :math:`a = r^2`, and
+
+    .. math:: c = k_a b + I\\,(n\\cdot l)\\left[(1 - F)\\,\\frac{0.96\\,b}{\\pi} + \\frac{F G D}{4 (n\\cdot l)(n\\cdot v) + 0.001}\\right],
+              \\qquad out = \\min(1, c^{1/2.2}).
+
+    ``srgb`` (:meth:`sixdof.render.Renderer.albedo_is_srgb`): the albedo is a texture, decoded
+    with :func:`srgb_to_linear` as :math:`b`; otherwise it is vertex colours :math:`\\rho`, which
+    pyrender multiplies in after lighting a white base (:math:`c = \\rho\\, c_{b=1}`).
     One image (H, W, 3) or a batch (N, H, W, 3) with per-image intrinsics and, optionally, per-image
     lights (``direction_cam`` (N, 3), ``intensity`` and ``ambient`` (N,), ``color`` (N, 3)).
-    uint8; background pixels stay 0."""
+    uint8; background pixels stay 0. ``normals``: :func:`depth_normals` of ``depth_m``, when
+    already computed."""
+    from .render import MATERIAL_ROUGHNESS
+
     depth_m = np.asarray(depth_m)
-    l = np.asarray(direction_cam, dtype=np.float32)
-    l = l / np.linalg.norm(l, axis=-1, keepdims=True)
-    n = depth_normals(depth_m, intr)
     batch = depth_m.ndim == 3
-    if batch and l.ndim == 2:
-        lam = -np.einsum("nhwk,nk->nhw", n, l)
-    else:
-        lam = -(n @ l)
-    lam = np.clip(lam, 0.0, None)
+    d = np.asarray(direction_cam, dtype=np.float32)
+    d = d / np.linalg.norm(d, axis=-1, keepdims=True)
+    n = depth_normals(depth_m, intr) if normals is None else normals
+    view = view_directions(depth_m, intr)
+    l = -(d[:, None, None, :] if (batch and d.ndim == 2) else d)          # towards the light
+    h = view + l
+    h /= np.maximum(np.sqrt(_dot(h, h)), 1e-12)[..., None]
+    nl = np.clip(_dot(n, l), 0.001, 1.0)
+    nv = np.clip(np.abs(_dot(n, view)), 0.001, 1.0)
+    nh = np.clip(_dot(n, h), 0.0, 1.0)
+    vh = np.clip(_dot(view, h), 0.0, 1.0)
+    r = np.float32(MATERIAL_ROUGHNESS)
+    F = 0.04 + 0.96 * (1.0 - vh) ** 5
+    k = (r + 1.0) ** 2 / 8.0
+    G = nv / (nv * (1.0 - k) + k) * nl / (nl * (1.0 - k) + k)
+    a2 = (r * r) ** 2
+    D = a2 / (np.pi * (nh * nh * (a2 - 1.0) + 1.0) ** 2)
+    spec = F * G * D / (4.0 * nl * nv + 0.001)
 
     amb = np.asarray(ambient, np.float32)
     inten = np.asarray(intensity, np.float32)
@@ -220,10 +282,17 @@ def shade(albedo, depth_m, intr, direction_cam=(0.0, 0.3, 1.0), intensity=3.0, a
     col = np.asarray(color, np.float32)
     if batch and col.ndim == 2:
         col = col[:, None, None, :]
-    gain = (amb + inten / np.float32(np.pi) * lam)[..., None] * col
-    out = np.asarray(albedo, np.float32) * gain
+    alb = np.asarray(albedo, np.float32) / np.float32(255.0)
+    radiance = (inten * nl)[..., None] * col
+    if srgb:
+        base = srgb_to_linear(alb)
+        c = amb[..., None] * base + radiance * ((1.0 - F)[..., None] * np.float32(0.96 / np.pi) * base + spec[..., None])
+    else:
+        c = alb * (amb[..., None] + radiance * ((1.0 - F) * np.float32(0.96 / np.pi) + spec)[..., None])
+    out = np.minimum(np.maximum(c, 0.0) ** np.float32(1.0 / 2.2), 1.0) * np.float32(255.0)
+    out = np.rint(out)
     out[depth_m <= 0] = 0
-    return np.clip(out, 0, 255).astype(np.uint8)
+    return out.astype(np.uint8)
 
 
 def random_lights(rng, n: int) -> dict:
@@ -233,15 +302,6 @@ def random_lights(rng, n: int) -> dict:
     d[:, 2] = np.abs(d[:, 2]) + 0.2
     return {"direction_cam": d, "intensity": rng.uniform(1.5, 4.5, n), "ambient": rng.uniform(0.15, 0.6, n),
             "color": rng.uniform(0.85, 1.0, (n, 3))}
-
-
-def random_light(rng) -> dict:
-    """A random directional light from the camera's side of the object, with random strength,
-    ambient and a slight tint."""
-    d = sample_directions(rng, 1)[0]
-    d[2] = abs(d[2]) + 0.2
-    return {"direction_cam": tuple(d), "intensity": float(rng.uniform(1.5, 4.5)), "ambient": float(rng.uniform(0.15, 0.6)),
-            "color": tuple(rng.uniform(0.85, 1.0, 3))}
 
 
 def random_light(rng) -> dict:
@@ -303,26 +363,29 @@ class Backgrounds:
 
 class HandSprites:
     """A bank of rendered hand-and-forearm crops (the simulator's hand mesh) at random orientations,
-    pasted as occluders 0-500 mm in front of the object."""
+    each shaded under ``lights`` random lights (:func:`random_lights`), pasted as occluders
+    0-500 mm in front of the object."""
 
-    def __init__(self, renderer, rng, n: int = 24, S: int = 64):
+    def __init__(self, renderer, rng, n: int = 24, S: int = 64, lights: int = 4):
         from .scene import hand
 
         if not renderer.has_mesh("synth_hand"):
             renderer.add_mesh("synth_hand", hand())
         poses = np.stack([make_pose(Rotation.random(rng=rng).as_matrix(), [0.0, 0.0, 0.5]) for _ in range(n)])
         crops = crop_windows(poses, 0.22, 0.0, SYNTH_CAMERA, S)
-        self.albedo, self.depth, self.mask = renderer.render_tiles("synth_hand", poses, crops)
-        self.crops = crops
-        self.depth = np.where(self.mask, self.depth - 0.5, 0.0).astype(np.float32)  # relative to the palm
+        albedo, depth, self.mask = renderer.render_tiles("synth_hand", poses, crops)
+        srgb = renderer.albedo_is_srgb("synth_hand")
+        L = random_lights(rng, n * lights)
+        rep = np.repeat(np.arange(n), lights)
+        self.rgb = shade(albedo[rep], depth[rep], [crops[i] for i in rep], srgb=srgb, **L).reshape(n, lights, S, S, 3)
+        self.depth = np.where(self.mask, depth - 0.5, 0.0).astype(np.float32)  # relative to the palm
 
-    def paste(self, rng, rgb, rel_depth, light):
+    def paste(self, rng, rgb, rel_depth):
         """Paste one random hand over ``rgb`` / ``rel_depth`` (relative to the object), in place."""
         S = rgb.shape[0]
         k = int(rng.integers(len(self.mask)))
         size = int(rng.uniform(0.4, 1.0) * S)
-        col = cv2.resize(shade(self.albedo[k], np.where(self.mask[k], self.depth[k] + 0.5, 0), self.crops[k], **light), (size, size),
-                         interpolation=cv2.INTER_NEAREST)
+        col = cv2.resize(self.rgb[k, int(rng.integers(self.rgb.shape[1]))], (size, size), interpolation=cv2.INTER_NEAREST)
         dep = cv2.resize(self.depth[k], (size, size), interpolation=cv2.INTER_NEAREST)
         msk = cv2.resize(self.mask[k].astype(np.uint8), (size, size), interpolation=cv2.INTER_NEAREST).astype(bool)
         dep = dep - rng.uniform(0.05, FAR_M)                      # the palm 50-500 mm in front
@@ -335,19 +398,63 @@ class HandSprites:
         rel_depth[rs, cs][m] = np.clip(dep[ss][m], -FAR_M, FAR_M)
 
 
-def augment_observed(rng, rgb, rel_depth, mask, crop: Intrinsics, aug: dict, backgrounds, hands, kinect_fx: float):
-    """The observation augmentations of image B, in place order: background, hand, HSV jitter, RGB
-    noise, blur, depth noise, Kinect depth resolution. Returns ``(rgb, rel_depth, dropout)``
-    with ``dropout`` 0 (none), 1 (RGB dropped) or 2 (depth dropped), applied at training time."""
+# Missing depth on the object in the packaged sequences (Kinect V2 depth registered to colour,
+# markers removed), measured on the tracker's crops at the ground-truth pose (48 px crops of
+# dragon and lego, stability, occlusion and interaction, every third frame):
+# - "edge": 21-26 % of the object pixels within 2 px of its silhouette (flying pixels dropped,
+#   registration shadows);
+# - "base": 3-8 % of interior pixels facing the camera (resampling gaps of the registration);
+# - "grazing": rising to 27 % at 75-90 deg incidence; modelled as
+#   base + grazing * clip((angle - 60 deg) / 30 deg, 0, 1);
+# a third to a half of the missing pixels are isolated, the others in small clusters.
+KINECT_HOLES = {"edge": 0.22, "base": 0.05, "grazing": 0.30}
+
+
+def kinect_holes(rng, rel_depth, mask, cos_incidence, scale: float = 1.0) -> np.ndarray:
+    """Remove depth (set ``FAR_M``) on the object's pixels ``mask`` as the registered Kinect V2
+    depth of the captures loses it (:data:`KINECT_HOLES`, each rate times ``scale``): a pixel
+    within 2 px of the silhouette with probability ``edge``, any other with
+    ``base + grazing * clip((theta - 60) / 30, 0, 1)`` for its incidence angle
+    :math:`\\theta = \\arccos(|n \\cdot v|)` (``cos_incidence``, per pixel). Half of the removals
+    are single pixels, half 2 x 2 blocks (with a quarter of the probability, the same share of
+    pixels). Returns a new array."""
+    m = np.asarray(mask, bool)
+    if scale <= 0 or not m.any():
+        return rel_depth
+    inner = cv2.erode(m.astype(np.uint8), np.ones((5, 5), np.uint8), borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0
+    theta = np.degrees(np.arccos(np.clip(np.asarray(cos_incidence, np.float32), 0.0, 1.0)))
+    h = KINECT_HOLES
+    p = np.where(inner, h["base"] + h["grazing"] * np.clip((theta - 60.0) / 30.0, 0.0, 1.0), h["edge"]) * scale
+    single = rng.random(m.shape) < p / 2
+    start = rng.random(m.shape) < p / 8                         # top-left corners of 2 x 2 blocks
+    blocks = start.copy()
+    blocks[1:, :] |= start[:-1, :]
+    blocks[:, 1:] |= start[:, :-1]
+    blocks[1:, 1:] |= start[:-1, :-1]
+    out = np.array(rel_depth, dtype=np.float32, copy=True)
+    out[(single | blocks) & m] = FAR_M
+    return out
+
+
+def augment_observed(rng, rgb, rel_depth, mask, crop: Intrinsics, aug: dict, backgrounds, hands, kinect_fx: float,
+                     cos_incidence=None):
+    """The observation augmentations of image B, in place order: background, Kinect holes on the
+    object (:func:`kinect_holes`, when ``cos_incidence`` is given), hand, HSV jitter, RGB noise,
+    blur, depth noise, Kinect depth resolution. Returns ``(rgb, rel_depth, dropout)`` with
+    ``dropout`` 0 (none), 1 (RGB dropped) or 2 (depth dropped), applied at training time."""
     S = rgb.shape[0]
     if backgrounds is not None and rng.random() < aug["background"]:
         b_rgb, b_d, b_valid = backgrounds.sample(rng, S)
-        behind = rng.uniform(0.1, FAR_M)
+        # the supporting surface or clutter right behind the object, or a wall further back
+        near = rng.random() < aug.get("near_background", 0.0)
+        behind = rng.uniform(0.0, 0.15) if near else rng.uniform(0.15, FAR_M)
         empty = ~mask
         rgb[empty] = b_rgb[empty]
         rel_depth[empty] = np.where(b_valid, np.clip(b_d + behind, -FAR_M, FAR_M), FAR_M)[empty]
+    if cos_incidence is not None and aug.get("holes", 0.0) > 0:
+        rel_depth = kinect_holes(rng, rel_depth, mask, cos_incidence, aug["holes"] * rng.uniform(0.5, 1.5))
     if hands is not None and rng.random() < aug["hand"]:
-        hands.paste(rng, rgb, rel_depth, random_light(rng))
+        hands.paste(rng, rgb, rel_depth)
     if rng.random() < aug["hsv"]:
         hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV).astype(np.float32)
         hsv[..., 0] = (hsv[..., 0] + rng.uniform(-3, 3)) % 180
@@ -389,13 +496,16 @@ def make_pairs(renderer, key: str, width_m: float, spec: PairSpec, rng, n: int, 
            "label": encode_labels(dt, rv, spec.dt_m, spec.dr_rad), "delta": np.concatenate([dt, rv], 1).astype(np.float32),
            "dropout": np.zeros(n, np.uint8), "T_a": T_a.astype(np.float32), "mask_b": msk_b > 0}
     z_c = T_a[:, 2, 3]
-    out["rgb_a"] = shade(alb_a, dep_a, crops, **DEFAULT_LIGHT)
+    srgb = renderer.albedo_is_srgb(key)
+    out["rgb_a"] = shade(alb_a, dep_a, crops, **DEFAULT_LIGHT, srgb=srgb)
     out["depth_a"] = relative_depth(dep_a, z_c[:, None, None]).astype(np.float16)
-    rgb_b = shade(alb_b, dep_b, crops, **random_lights(rng, n))
+    n_b = depth_normals(dep_b, crops)
+    rgb_b = shade(alb_b, dep_b, crops, **random_lights(rng, n), srgb=srgb, normals=n_b)
     rel_b = relative_depth(dep_b, z_c[:, None, None])
+    cos_b = cos_incidence(dep_b, crops, normals=n_b)
     for i in range(n):
         rgb, d_b, drop = augment_observed(rng, rgb_b[i], rel_b[i], msk_b[i], crops[i], spec.augment, backgrounds, hands,
-                                          DEPTH.fx)  # the depth sensor's angular resolution
+                                          DEPTH.fx, cos_b[i])  # the depth sensor's angular resolution
         out["rgb_b"][i], out["depth_b"][i], out["dropout"][i] = rgb, d_b, drop
     return out
 
@@ -421,7 +531,7 @@ def make_pairs_naive(renderer, key: str, width_m: float, spec: PairSpec, rng, n:
         rb = renderer.render([(key, T_b[i])], camera, light=Light(**lb))
         d_b = crop_image(rb.depth, win, S)
         rgb_b, d_b, drop = augment_observed(rng, crop_image(rb.rgb, win, S), relative_depth(d_b, z_c), d_b > 0, crop,
-                                            spec.augment, backgrounds, hands, DEPTH.fx)
+                                            spec.augment, backgrounds, hands, DEPTH.fx, cos_incidence(d_b, crop))
         out["rgb_a"].append(crop_image(ra.rgb, win, S))
         out["depth_a"].append(relative_depth(crop_image(ra.depth, win, S), z_c))
         out["rgb_b"].append(rgb_b)
@@ -467,12 +577,12 @@ _WORKER: dict = {}
 
 
 def _worker_init(object_id, mesh_path, width_m, spec_dict, backgrounds_path, seed):
-    from .meshes import load_mesh
+    from .meshes import crop_mesh, load_mesh
     from .render import get_renderer
 
     r = get_renderer(msaa=False)
-    r.add_mesh(f"synth_{object_id}", load_mesh(mesh_path))
     spec = PairSpec(**spec_dict)
+    r.add_mesh(f"synth_{object_id}", crop_mesh(load_mesh(mesh_path), spec.crop_px))
     _WORKER.update(renderer=r, key=f"synth_{object_id}", width_m=width_m, spec=spec,
                    backgrounds=Backgrounds.load(backgrounds_path) if backgrounds_path else None,
                    hands=HandSprites(r, np.random.default_rng([seed, 2**31]), S=spec.crop_px) if spec.augment["hand"] > 0 else None,

@@ -191,13 +191,17 @@ class _ModelCrops:
     """The object's mesh in the renderer and the crops around a pose, as the training pairs make
     them (:mod:`sixdof.synth`): one home for the crop convention of trackers and training."""
 
-    def __init__(self, key: str, mesh_path, width_m: float, margin: float, crop_px: int):
-        from .meshes import load_mesh
+    def __init__(self, key: str, mesh_path, width_m: float, margin: float, crop_px: int, pair_mesh: bool = False):
+        from .meshes import crop_mesh, load_mesh
 
         self.r = _crop_renderer()
-        self.key, self.width_m, self.margin, self.S = key, float(width_m), float(margin), int(crop_px)
-        if not self.r.has_mesh(key):
-            self.r.add_mesh(key, load_mesh(mesh_path))
+        self.width_m, self.margin, self.S = float(width_m), float(margin), int(crop_px)
+        # a learned tracker compares with renders of the mesh its training pairs were drawn from
+        self.key = f"{key}@{self.S}" if pair_mesh else key
+        if not self.r.has_mesh(self.key):
+            mesh = load_mesh(mesh_path)
+            self.r.add_mesh(self.key, crop_mesh(mesh, self.S) if pair_mesh else mesh)
+        self.srgb = self.r.albedo_is_srgb(self.key)
 
     MIN_Z_M = 0.05
 
@@ -241,7 +245,8 @@ class DeepTracker(Tracker):
         self.net = for_inference(net)
         self.device, self.iterations = device, int(iterations)
         self.name = name or f"deep:{model_dir}"
-        self.crops = _ModelCrops(_mesh_key(mesh_path), mesh_path, width_m, self.meta["margin"], self.meta["crop_px"])
+        self.crops = _ModelCrops(_mesh_key(mesh_path), mesh_path, width_m, self.meta["margin"], self.meta["crop_px"],
+                                 pair_mesh=True)
 
     def metadata(self) -> dict:
         return {**super().metadata(), "model": self.meta["network"], "objects": self.meta["objects"],
@@ -257,7 +262,8 @@ class DeepTracker(Tracker):
         win, crop, alb, dep, _ = self.crops.render(pose, frame.intrinsics)
         rgb_b, d_b = self.crops.observed(frame, win)
         z = pose[2, 3]
-        return shade(alb, dep, crop, **DEFAULT_LIGHT), relative_depth(dep, z), rgb_b, relative_depth(d_b, z)
+        return (shade(alb, dep, crop, **DEFAULT_LIGHT, srgb=self.crops.srgb), relative_depth(dep, z), rgb_b,
+                relative_depth(d_b, z))
 
     def tensors(self, a, da, b, db):
         """The network's two normalised inputs ``(x_pred, x_obs)`` for one pair of :meth:`inputs`."""

@@ -84,6 +84,12 @@ class PairData:
     def n_val(self) -> int:
         return int(sum(v.sum() for v in self.val))
 
+    def steps_per_epoch(self, batch_size: int, max_pairs: int | None = None) -> int:
+        """About how many optimiser steps one training epoch takes (for the learning-rate
+        schedule): :math:`\\lceil \\min(n_{train}, max) / batch \\rceil`."""
+        n = self.n_train if max_pairs is None else min(self.n_train, int(max_pairs))
+        return max(1, -(-n // int(batch_size)))
+
     def _blocks(self):
         return [(k, c) for k, g in enumerate(self.groups) for c in range(-(-g["label"].shape[0] // self.chunk[k]))]
 
@@ -212,35 +218,120 @@ def load_model(model_dir, device="cpu"):
 
 
 # -------------------------------------------------------------------------------- train
+OUTPUTS = ("tx", "ty", "tz", "rx", "ry", "rz")
+
+
 def _evaluate(net, data, mean, std, device, batch_size):
+    """Validation loss (MSE over the 6 normalised outputs) and the Pearson correlation of each
+    output (:data:`OUTPUTS`) between prediction and label over the validation split."""
     net.eval()
-    total, n = 0.0, 0
+    preds, labels = [], []
     with torch.no_grad():
         for b in data.batches("val", batch_size):
             xa, xb, y = to_tensors(b, mean, std, device)
-            total += float(torch.nn.functional.mse_loss(net(xa, xb), y, reduction="sum")) / 6.0
-            n += len(y)
-    return total / max(1, n)
+            preds.append(net(xa, xb).cpu().numpy())
+            labels.append(y.cpu().numpy())
+    if not preds:
+        return float("nan"), {k: float("nan") for k in OUTPUTS}
+    P, Y = np.concatenate(preds).astype(np.float64), np.concatenate(labels).astype(np.float64)
+    return float(np.mean((P - Y) ** 2)), output_correlations(P, Y)
+
+
+def output_correlations(pred, label) -> dict:
+    """Pearson correlation per output, :math:`\\rho_k = cov(p_k, y_k) / (\\sigma_{p_k} \\sigma_{y_k})`
+    (NaN where either side is constant)."""
+    P, Y = np.asarray(pred, np.float64), np.asarray(label, np.float64)
+    out = {}
+    for k, name in enumerate(OUTPUTS):
+        p, y = P[:, k] - P[:, k].mean(), Y[:, k] - Y[:, k].mean()
+        den = np.sqrt((p * p).sum() * (y * y).sum())
+        out[name] = float((p * y).sum() / den) if den > 0 else float("nan")
+    return out
+
+
+def learning_rate(step: int, total_steps: int, lr: float, schedule: str = "cosine", warmup: float = 0.02) -> float:
+    """The learning rate of optimiser step ``step`` (0-based) of ``total_steps``: ``constant``, or
+    ``cosine``: a linear warm-up over the first ``warmup`` share of the steps, then
+    :math:`lr \\cdot (1 + \\cos(\\pi\\,t)) / 2` with :math:`t` the share of the remaining steps done
+    (down to 0 at the last step)."""
+    if schedule == "constant" or total_steps <= 1:
+        return float(lr)
+    if schedule != "cosine":
+        raise ValueError(f"unknown learning-rate schedule {schedule!r}; choose constant or cosine")
+    w = max(1, int(round(warmup * total_steps)))
+    if step < w:
+        return float(lr) * (step + 1) / w
+    t = min(1.0, (step - w) / max(1, total_steps - w - 1))
+    return float(lr) * 0.5 * (1.0 + float(np.cos(np.pi * t)))
+
+
+def training_config(stores, pairs, network, epochs, batch_size, lr, weight_decay, val_fraction, seed,
+                    max_pairs_per_epoch, lr_schedule) -> dict:
+    """What a training run depends on, as hashed into its checkpoints and ``model.json``
+    (``training.config_hash``): the store paths and the recipe of each store (``pairs``: object,
+    n_pairs, seed, :class:`sixdof.synth.PairSpec` fields), the network with its input size, and
+    every optimisation setting."""
+    return {"stores": [str(x) for x in stores], "pairs": pairs, "network": network, "epochs": epochs,
+            "batch_size": batch_size, "lr": lr, "weight_decay": weight_decay, "val_fraction": val_fraction, "seed": seed,
+            "max_pairs_per_epoch": max_pairs_per_epoch, "lr_schedule": lr_schedule}
+
+
+def planned_training_config(config: dict, model: str) -> dict:
+    """:func:`training_config` of model ``model`` as the workflow runs it from a validated
+    workflow ``config`` (schema defaults filled in), without reading any store: the same stores,
+    seeds (:func:`sixdof.hashing.derive_seed` of ``synth:<dataset>`` and ``train:<model>``) and
+    settings as the rules pass (rules/synth.smk, rules/train.smk). For checking a committed model's
+    provenance against the config that makes it."""
+    from .hashing import derive_seed
+    from .objects import read_objects_sheet, select_objects
+
+    sheet = read_objects_sheet(config["objects_sheet"])
+    bench = select_objects(sheet, "benchmark", config["objects"]["benchmark"])
+    others = select_objects(sheet, "other", config["objects"]["other"])
+    plan = model_plan(config["models"], config["synth"], config["train"], bench, others)
+    m, t = plan[model], config["train"]
+    pairs = [{"object": parse_dataset_name(d)["object"], "n_pairs": config["synth"]["pairs_per_object"],
+              "seed": derive_seed(config["seed"], f"synth:{d}"), "spec": dataset_spec(d, config["synth"])}
+             for d in m["datasets"]]
+    network = {**m["network"], "input_px": config["synth"]["crop_px"]}
+    return training_config([f"results/synth/{d}.zarr" for d in m["datasets"]], pairs, network, t["epochs"],
+                           t["batch_size"], m["lr"], t["weight_decay"], t["val_fraction"],
+                           derive_seed(config["seed"], f"train:{model}"), t["max_pairs_per_epoch"], t["lr_schedule"])
 
 
 def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 64, lr: float = 1e-3,
                 weight_decay: float = 1e-6, val_fraction: float = 0.1, seed: int = 0, max_pairs_per_epoch=None,
-                checkpoint_dir=None, device: str = "auto", curve_png=None, log=None, stop_after_epoch=None) -> dict:
+                checkpoint_dir=None, device: str = "auto", curve_png=None, log=None, stop_after_epoch=None,
+                lr_schedule: str = "cosine", init_model=None) -> dict:
     """Train ``network`` (:func:`sixdof.networks.build` spec, its ``input_px`` the stores' crop size)
     on the pair ``stores``; keep the best epoch by validation loss; save it to ``out_dir``.
     ``checkpoint_dir`` holds the resumable state; ``stop_after_epoch`` ends the run early (for
-    tests of resumption) without writing the model. Returns the training summary."""
+    tests of resumption) without writing the model. The learning rate follows
+    :func:`learning_rate` per optimiser step over ``epochs`` epochs of the steps one epoch takes.
+    ``init_model``: a saved model (:func:`load_model`) of the same network to start from (fine-tuning);
+    its input normalisation is kept. Returns the training summary."""
     dev = select_device(device)
     data = PairData(stores, val_fraction, seed)
     network = {**network, "input_px": data.crop_px}
-    config = {"stores": data.paths, "network": network, "epochs": epochs, "batch_size": batch_size, "lr": lr,
-              "weight_decay": weight_decay, "val_fraction": val_fraction, "seed": seed,
-              "max_pairs_per_epoch": max_pairs_per_epoch}
+    pairs = [{k: dict(g.attrs)[k] for k in ("object", "n_pairs", "seed", "spec")} for g in data.groups]
+    config = training_config(data.paths, pairs, network, epochs, batch_size, lr, weight_decay, val_fraction, seed,
+                             max_pairs_per_epoch, lr_schedule)
     torch.manual_seed(seed)
     torch.use_deterministic_algorithms(True, warn_only=True)
     net = build(network).to(dev)
+    mean, std = data.mean, data.std
+    if init_model is not None:
+        init_net, init_meta = load_model(init_model)
+        if init_meta["network"] != network:
+            raise ValueError(f"{init_model}: its network {init_meta['network']} is not the one to train ({network})")
+        net.load_state_dict(init_net.state_dict())
+        mean, std = np.asarray(init_meta["mean"]), np.asarray(init_meta["std"])  # the inputs it learnt on
+        config["init"] = {"model": str(init_model), "config_hash": init_meta.get("training", {}).get("config_hash"),
+                          "samples_seen": init_meta.get("training", {}).get("samples_seen")}
+    steps_per_epoch = data.steps_per_epoch(batch_size, max_pairs_per_epoch)
+    total_steps = epochs * steps_per_epoch
     opt = torch.optim.Adam(net.parameters(), lr=lr, weight_decay=weight_decay)
-    history, start, best = [], 0, {"val_loss": float("inf"), "epoch": -1, "state": None}
+    history, start, step, best = [], 0, 0, {"val_loss": float("inf"), "epoch": -1, "state": None}
     ckpt = Path(checkpoint_dir) / "checkpoint.pt" if checkpoint_dir else None
     if ckpt is not None and ckpt.is_file():
         state = torch.load(ckpt, map_location=dev, weights_only=True)  # tensors and plain data only
@@ -248,7 +339,7 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
             net.load_state_dict(state["model"])
             opt.load_state_dict(state["optimizer"])
             torch.set_rng_state(state["torch_rng"])
-            history, start = json.loads(state["history"]), int(state["epoch"]) + 1
+            history, start, step = json.loads(state["history"]), int(state["epoch"]) + 1, int(state["step"])
             best = {"val_loss": float(state["best_val_loss"]), "epoch": int(state["best_epoch"]), "state": state["best_model"]}
             if log:
                 log.info("resumed from %s after epoch %d", ckpt, start - 1)
@@ -263,7 +354,10 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
         bar = tqdm(data.batches("train", batch_size, rng, max_pairs_per_epoch), desc=f"epoch {epoch + 1}/{epochs}",
                    unit="batch", mininterval=5.0, file=None)
         for b in bar:
-            xa, xb, y = to_tensors(b, data.mean, data.std, dev)
+            for group in opt.param_groups:
+                group["lr"] = learning_rate(step, total_steps, lr, lr_schedule)
+            step += 1
+            xa, xb, y = to_tensors(b, mean, std, dev)
             loss = torch.nn.functional.mse_loss(net(xa, xb), y)
             opt.zero_grad(set_to_none=True)
             loss.backward()
@@ -271,27 +365,31 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
             total += float(loss.detach()) * len(y)
             n += len(y)
         train_s = time.perf_counter() - t0
-        val = _evaluate(net, data, data.mean, data.std, dev, batch_size)
+        val, corr = _evaluate(net, data, mean, std, dev, batch_size)
         history.append({"epoch": epoch, "train_loss": total / max(1, n), "val_loss": val, "pairs": n,
-                        "train_s": train_s, "samples_per_s": n / max(train_s, 1e-9)})
+                        "train_s": train_s, "samples_per_s": n / max(train_s, 1e-9), "lr_end": learning_rate(step - 1, total_steps, lr, lr_schedule),
+                        "val_correlation": corr})
         if log:
             log.info("epoch %d: train %.4f, val %.4f, %.0f samples/s", epoch, history[-1]["train_loss"], val,
                      history[-1]["samples_per_s"])
         if val < best["val_loss"]:
-            best = {"val_loss": val, "epoch": epoch, "state": {k: v.detach().clone() for k, v in net.state_dict().items()}}
+            best = {"val_loss": val, "epoch": epoch, "state": {k: v.detach().clone() for k, v in net.state_dict().items()},
+                    "corr": corr}
         if ckpt is not None:
             ckpt.parent.mkdir(parents=True, exist_ok=True)
             with atomic.atomic_path(ckpt) as tmp:
                 torch.save({"config_hash": config_hash(config), "epoch": epoch, "model": net.state_dict(),
                             "optimizer": opt.state_dict(), "torch_rng": torch.get_rng_state(),
-                            "history": json.dumps(history), "best_val_loss": best["val_loss"],
+                            "history": json.dumps(history), "best_val_loss": best["val_loss"], "step": step,
                             "best_epoch": best["epoch"], "best_model": best["state"]}, tmp)
         if stop_after_epoch is not None and epoch >= stop_after_epoch:
             return {"stopped_after_epoch": epoch, "history": history}
     net.load_state_dict(best["state"])
     summary = {"epochs": epochs, "best_epoch": best["epoch"], "best_val_loss": best["val_loss"], "history": history,
-               "n_train": data.n_train, "n_val": data.n_val, "device": str(dev), "threads": torch.get_num_threads()}
-    meta = {"network": network, "mean": data.mean.tolist(), "std": data.std.tolist(), "channels": list(CHANNELS),
+               "val_correlation": history[best["epoch"]]["val_correlation"], "config_hash": config_hash(config),
+               "samples_seen": int(sum(h["pairs"] for h in history)), "n_train": data.n_train, "n_val": data.n_val,
+               "device": str(dev), "threads": torch.get_num_threads()}
+    meta = {"network": network, "mean": np.asarray(mean).tolist(), "std": np.asarray(std).tolist(), "channels": list(CHANNELS),
             "far_m": FAR_M, "dt_m": data.spec["dt_m"], "dr_deg": data.spec["dr_deg"], "sampler": data.spec["sampler"],
             "margin": data.spec["margin"], "crop_px": data.crop_px, "objects": data.objects, "training": config | summary}
     save_model(out_dir, net, meta)
@@ -354,15 +452,25 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
     - ``sweep_dt<mm>_dr<deg>_<o>``: Table 2, Dt and Dr varied one at a time, the other at its
       lowest value;
     - ``garon2017_<o>``: the 2017 network and sampler.
-    Models share per-object stores, so adding an object reruns only the models that see it."""
+    Models share per-object stores, so adding an object reruns only the models that see it.
+
+    With ``train.init: pretrained``, ``specific``, ``multi`` and ``loo`` models carry
+    ``init`` = ``train.pretrained`` (they are fine-tuned from it), and ``generic`` carries
+    ``use`` = ``train.pretrained``: it is not trained by this run (:func:`model_dir`)."""
     s = synth_cfg
     base = (s["sampler"], s["dt_mm"], s["dr_deg"])
     net = {"architecture": train_cfg["architecture"], "width": train_cfg["width"]}
     plan = {}
 
+    pretrained = train_cfg.get("pretrained") if train_cfg.get("init", "scratch") == "pretrained" else None
+
     def add(name, objects, setting=base, network=net, lr=train_cfg["lr"], role=""):
         plan[name] = {"datasets": [dataset_name(o, *setting) for o in objects], "network": dict(network), "lr": lr,
                       "role": role, "objects": list(objects)}
+        if pretrained and role in ("specific", "multi", "loo"):
+            plan[name].update(init=pretrained, lr=train_cfg["finetune_lr"])
+        if pretrained and role == "generic":
+            plan[name]["use"] = pretrained
 
     if models_cfg["specific"]:
         for o in benchmark:
@@ -393,5 +501,49 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
     return plan
 
 
+PROVENANCE = "provenance.json"
+
+
+def export_pretrained(model_dir_in, out_dir, config_files: list, repo_dir=".") -> dict:
+    """Copy a trained model to ``out_dir`` with ``provenance.json``: the commit of the code that
+    made it (``git rev-parse HEAD`` of ``repo_dir``) and whether the work tree had uncommitted
+    changes, the SHA-256 of each config file of the run, and from its ``model.json``: the
+    training configuration's hash, samples seen, best validation loss and held-out correlation
+    per output. Written atomically."""
+    import hashlib
+    import shutil
+    import subprocess
+
+    src = Path(model_dir_in)
+    meta = json.loads((src / "model.json").read_text())
+    tr = meta["training"]
+
+    def git(*args):
+        return subprocess.run(["git", "-C", str(repo_dir), *args], capture_output=True, text=True, check=True).stdout.strip()
+
+    prov = {"model": src.name, "commit": git("rev-parse", "HEAD"),
+            "dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
+            "config_files": {str(c): hashlib.sha256(Path(c).read_bytes()).hexdigest() for c in config_files},
+            "config_hash": tr["config_hash"], "samples_seen": tr["samples_seen"], "best_val_loss": tr["best_val_loss"],
+            "val_correlation": tr["val_correlation"], "objects": meta["objects"], "device": tr["device"],
+            "train_s": float(sum(h["train_s"] for h in tr["history"]))}
+    with atomic.atomic_path(out_dir) as tmp:
+        shutil.copytree(src, tmp)
+        atomic.write_text(Path(tmp) / PROVENANCE, json.dumps(prov, indent=2))
+    return prov
+
+
+def model_dir(plan: dict, name: str) -> str:
+    """Where model ``name`` of the plan lives: ``results/models/<name>``, or the folder it is used
+    from when this run does not train it (``use``)."""
+    return plan[name].get("use") or f"results/models/{name}"
+
+
+def trained_models(plan: dict) -> list:
+    """The models this run trains (all but those it uses as they are)."""
+    return [m for m in plan if not plan[m].get("use")]
+
+
 def datasets_of(plan: dict) -> list:
-    return sorted({d for m in plan.values() for d in m["datasets"]})
+    """The pair stores the models this run trains need."""
+    return sorted({d for m in plan.values() if not m.get("use") for d in m["datasets"]})

@@ -32,6 +32,7 @@ localrules:
     pretrain,
     evaluate,
     gather_models_info,
+    models_report,
     dataset_index,
     score_tracker,
     tables,

@@ -30,9 +30,30 @@ rule train_model:
         "../workflow_scripts/train_model.py"
 
 
+rule models_report:
+    input:
+        [model_dir(MODEL_PLAN, m) for m in MODEL_PLAN],
+    output:
+        csv="results/reports/models.csv",
+        md=report("results/reports/models.md", category="Training", caption="../docs/report/models.rst"),
+    params:
+        names=list(MODEL_PLAN),
+    log:
+        "logs/train/models_report.log",
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    conda:
+        "../envs/sixdof.yaml"
+    script:
+        "../workflow_scripts/models_report.py"
+
+
 rule train:
     input:
         expand("results/models/{model}", model=trained_models(MODEL_PLAN)),
+        "results/reports/models.md",
 
 
 # The pretrained generic model (config/pretrain.yaml): the model and its provenance, to copy into

@@ -241,7 +241,7 @@ properties:
           kinect_depth: {type: number, minimum: 0, maximum: 1, default: 0.7}
           dropout: {type: number, minimum: 0, maximum: 1, default: 0.3}
           holes: {type: number, minimum: 0, default: 1.0, description: "Scale of the Kinect V2 hole model on the object (sixdof.synth.KINECT_HOLES, measured on the packaged sequences); 0 = no holes."}
-          near_background: {type: number, minimum: 0, maximum: 1, default: 0.5, description: Probability that the background crop stands 0-150 mm behind the object (a supporting surface) rather than 150-500 mm.}
+          near_background: {type: number, minimum: 0, maximum: 1, default: 0.5, description: Probability that the background crop stands 0-100 mm behind the object with its depth range compressed (a supporting surface, sixdof.synth.NEAR_HI) rather than 100-500 mm.}
   train:
     type: object
     additionalProperties: false

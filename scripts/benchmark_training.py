@@ -3,8 +3,9 @@
 measured in the same run on this machine.
 
 1. Pairs/s: the naive generator (one full-frame renderer call per image, then cropped; a single
-   process, the default 4x multisampled renderer) against sixdof.synth.synthesize (tile atlases,
-   per-tile shading, worker processes), same object, crop size and augmentations.
+   process, the default 4x multisampled renderer) against sixdof.synth.synthesize (tile atlases of
+   the crop mesh, per-tile shading, worker processes), and against synthesize drawing the full
+   mesh (the generator before crop meshes); same object, crop size and augmentations.
 2. Training samples/s: the real loop (zarr store -> normalisation -> forward/backward/step)
    against the compute-only step on tensors already in memory.
 
@@ -82,6 +83,11 @@ def main() -> None:
                        args.pairs, spec, seed=0, backgrounds_path=bg, processes=procs)
             res[f"ours_pairs_per_s_{procs}proc"] = args.pairs / (time.perf_counter() - t0)
         res["speedup"] = res[f"ours_pairs_per_s_{args.processes}proc"] / res["naive_pairs_per_s"]
+        # the generator before crop meshes: the same, drawing the full mesh
+        t0 = time.perf_counter()
+        synthesize(Path(tmp) / "full.zarr", args.object, mesh, width_m, args.pairs, spec, seed=0, backgrounds_path=bg,
+                   processes=args.processes, full_mesh=True)
+        res[f"full_mesh_pairs_per_s_{args.processes}proc"] = args.pairs / (time.perf_counter() - t0)
 
         torch.set_num_threads(args.threads)
         data = PairData([store], 0.1, 0)

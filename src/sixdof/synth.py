@@ -64,7 +64,7 @@ class PairSpec:
         "kinect_depth": 0.7,     # probability of resampling depth to the Kinect V2's resolution
         "dropout": 0.3,          # probability of dropping one modality (RGB or depth) of B
         "holes": 1.0,            # scale of the Kinect V2 hole model (KINECT_HOLES); 0 = none
-        "near_background": 0.5,  # probability that the background stands within 150 mm behind the object
+        "near_background": 0.5,  # probability that the background stands within 100 mm behind the object
     })
 
     def __post_init__(self):
@@ -401,13 +401,18 @@ class HandSprites:
 # Missing depth on the object in the packaged sequences (Kinect V2 depth registered to colour,
 # markers removed), measured on the tracker's crops at the ground-truth pose (48 px crops of
 # dragon and lego, stability, occlusion and interaction, every third frame):
-# - "edge": 21-26 % of the object pixels within 2 px of its silhouette (flying pixels dropped,
+# - the object pixels within 2 px of its silhouette lose 21-26 % (flying pixels dropped,
 #   registration shadows);
-# - "base": 3-8 % of interior pixels facing the camera (resampling gaps of the registration);
-# - "grazing": rising to 27 % at 75-90 deg incidence; modelled as
-#   base + grazing * clip((angle - 60 deg) / 30 deg, 0, 1);
-# a third to a half of the missing pixels are isolated, the others in small clusters.
-KINECT_HOLES = {"edge": 0.22, "base": 0.05, "grazing": 0.30}
+# - interior pixels facing the camera 3-8 % (resampling gaps of the registration), rising to 27 %
+#   at 75-90 deg incidence;
+# - a third to a half of the missing pixels are isolated, the others in small clusters.
+# The model below has that shape (edge band, base, linear rise from 60 to 90 deg); its three rates
+# are the measured ones times 1.6, the factor that brings the pooled hole rate of the pairs
+# (pose A anywhere 0.4-1.5 m away) to the captures' 20.5-22.5 % (results/reports/pairs_vs_captures.md).
+KINECT_HOLES = {"edge": 0.35, "base": 0.08, "grazing": 0.48}
+# the near background (augment near_background): a surface 0-100 mm behind the object's origin,
+# its depth range compressed to 10-50 % (a table top, a box side); otherwise 100-500 mm behind
+NEAR_HI = 0.10
 
 
 def kinect_holes(rng, rel_depth, mask, cos_incidence, scale: float = 1.0) -> np.ndarray:
@@ -447,7 +452,9 @@ def augment_observed(rng, rgb, rel_depth, mask, crop: Intrinsics, aug: dict, bac
         b_rgb, b_d, b_valid = backgrounds.sample(rng, S)
         # the supporting surface or clutter right behind the object, or a wall further back
         near = rng.random() < aug.get("near_background", 0.0)
-        behind = rng.uniform(0.0, 0.15) if near else rng.uniform(0.15, FAR_M)
+        behind = rng.uniform(0.0, NEAR_HI) if near else rng.uniform(NEAR_HI, FAR_M)
+        if near:  # a surface right behind the object spans a shallow range of depth
+            b_d = b_d * np.float32(rng.uniform(0.1, 0.5))
         empty = ~mask
         rgb[empty] = b_rgb[empty]
         rel_depth[empty] = np.where(b_valid, np.clip(b_d + behind, -FAR_M, FAR_M), FAR_M)[empty]
@@ -576,13 +583,14 @@ def _shape(code, S):
 _WORKER: dict = {}
 
 
-def _worker_init(object_id, mesh_path, width_m, spec_dict, backgrounds_path, seed):
+def _worker_init(object_id, mesh_path, width_m, spec_dict, backgrounds_path, seed, full_mesh=False):
     from .meshes import crop_mesh, load_mesh
     from .render import get_renderer
 
     r = get_renderer(msaa=False)
     spec = PairSpec(**spec_dict)
-    r.add_mesh(f"synth_{object_id}", crop_mesh(load_mesh(mesh_path), spec.crop_px))
+    mesh = load_mesh(mesh_path)
+    r.add_mesh(f"synth_{object_id}", mesh if full_mesh else crop_mesh(mesh, spec.crop_px))
     _WORKER.update(renderer=r, key=f"synth_{object_id}", width_m=width_m, spec=spec,
                    backgrounds=Backgrounds.load(backgrounds_path) if backgrounds_path else None,
                    hands=HandSprites(r, np.random.default_rng([seed, 2**31]), S=spec.crop_px) if spec.augment["hand"] > 0 else None,
@@ -613,13 +621,15 @@ def _worker_shard(args):
 
 def synthesize(out_zarr, object_id: str, mesh_path, width_m: float, n_pairs: int, spec: PairSpec, seed: int,
                backgrounds_path=None, processes: int = 1, chunk_pairs: int = 64, shard_chunks: int = 4,
-               progress=None) -> dict:
+               progress=None, full_mesh: bool = False) -> dict:
     """Write ``n_pairs`` pairs of one object to a new zarr store (atomically: a temporary folder
     renamed at the end). Chunks of ``chunk_pairs`` pairs (one tile atlas each) are grouped
     ``shard_chunks`` to a shard file (zarr v3 sharding); ``processes`` workers (spawned, one
     renderer each) fill whole shards; chunk k draws from ``default_rng([seed, k])``, so the data
     do not depend on the number of processes. Callers' main modules must be import-safe (spawn re-imports them:
-    guard scripts with ``if __name__ == "__main__"``). Returns the store's attributes."""
+    guard scripts with ``if __name__ == "__main__"``). Renders draw the object's crop mesh
+    (:func:`sixdof.meshes.crop_mesh`); ``full_mesh`` draws the full mesh instead (the benchmark's
+    baseline). Returns the store's attributes."""
     import zarr
 
     if n_pairs < 1:
@@ -634,7 +644,8 @@ def synthesize(out_zarr, object_id: str, mesh_path, width_m: float, n_pairs: int
             g.create_array(name, shape=(n_pairs,) + shp, chunks=(chunk_pairs,) + shp, shards=(chunk_pairs * shard_chunks,) + shp,
                            dtype=dt, compressors=comp, fill_value=0)
         jobs = [(str(tmp), k, min(shard_chunks, n_chunks - k), n_pairs) for k in range(0, n_chunks, shard_chunks)]
-        init = (object_id, str(mesh_path), float(width_m), spec.to_dict(), str(backgrounds_path) if backgrounds_path else None, seed)
+        init = (object_id, str(mesh_path), float(width_m), spec.to_dict(), str(backgrounds_path) if backgrounds_path else None, seed,
+                full_mesh)
         sums = {}
         # workers are always separate processes (even one): each holds its own renderer, set up
         # for small crops, whatever the calling process has already drawn

@@ -398,6 +398,37 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
     return summary
 
 
+def models_report(model_dirs: dict, out_csv, out_md):
+    """One row per model (``{name: folder}``): role objects, where it started (``init``), pairs
+    seen, best validation loss, the held-out correlation of each output (:data:`OUTPUTS`), and
+    training time; CSV and Markdown, written atomically."""
+    import pandas as pd
+
+    rows = []
+    for name, folder in model_dirs.items():
+        meta = json.loads((Path(folder) / "model.json").read_text())
+        tr = meta["training"]
+        corr = tr.get("val_correlation") or {}
+        rows.append({"model": name, "folder": str(folder), "objects": len(meta["objects"]),
+                     "init": "pretrained" if tr.get("init") else "scratch",
+                     "samples_seen": tr.get("samples_seen", sum(h["pairs"] for h in tr["history"])),
+                     "best_val_loss": tr["best_val_loss"], **{k: corr.get(k, float("nan")) for k in OUTPUTS},
+                     "train_s": float(sum(h["train_s"] for h in tr["history"]))})
+    df = pd.DataFrame(rows)
+    atomic.write_text(out_csv, df.to_csv(index=False))
+    md = ["# Models", "",
+          "Held-out (validation split) Pearson correlation between predicted and true pose change per output, "
+          "the best validation loss (MSE of the normalised outputs), the pairs seen in training and where each model "
+          "started (sixdof.training).", "",
+          "| model | objects | init | samples seen | val loss | " + " | ".join(OUTPUTS) + " | train s |",
+          "|---|---:|---|---:|---:|" + "---:|" * len(OUTPUTS) + "---:|"]
+    for r in rows:
+        md.append(f"| {r['model']} | {r['objects']} | {r['init']} | {r['samples_seen']} | {r['best_val_loss']:.3f} | "
+                  + " | ".join(f"{r[k]:.2f}" for k in OUTPUTS) + f" | {r['train_s']:.0f} |")
+    atomic.write_text(out_md, "\n".join(md) + "\n")
+    return df
+
+
 def plot_curve(history, out_png, title: str = "") -> None:
     import matplotlib
 

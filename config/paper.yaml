@@ -33,5 +33,6 @@ train:
   batch_size: 128
   threads: 4
   gpus: 1
+  init: scratch
 models:
   sweep: {objects: benchmark, dt_mm: [10, 20, 30, 40, 50], dr_deg: [15, 20, 25, 30, 35]}

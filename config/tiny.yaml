@@ -22,6 +22,7 @@ synth:
   chunk_pairs: 32
   threads: 1
 train:
+  init: scratch
   width: 0.125
   epochs: 2
   batch_size: 16

@@ -4,7 +4,8 @@ samples seen, for several crop sizes and network widths, each trained for the sa
 
 For every ``crop:width`` setting: a pair store of the object at that crop (the real generator,
 the default augmentations; its time is not counted), then the real network trained with Adam and
-the cosine schedule for ``--budget-s`` seconds of wall time on ``--threads`` threads, the
+the cosine schedule for ``--budget-s`` seconds of CPU time of this process (fair under
+contention) on ``--threads`` threads, the
 Pearson correlation of each output on a fixed held-out split measured at regular points. Writes
 a JSON of the curves and a plot.
 
@@ -61,7 +62,7 @@ def main() -> None:
             # the schedule needs a step count: estimate it from a short timed run
             rng = np.random.default_rng(0)
             batches = data.batches("train", 64, rng)
-            t_start, seen, step, points = time.perf_counter(), 0, 0, []
+            t_start, seen, step, points = time.process_time(), 0, 0, []
             total_steps, checks = None, []
 
             def evaluate():
@@ -84,7 +85,7 @@ def main() -> None:
                     batches = data.batches("train", 64, rng)
                     continue
                 if total_steps is None and step == 20:
-                    per_step = (time.perf_counter() - t_start) / 20
+                    per_step = (time.process_time() - t_start) / 20
                     total_steps = int(args.budget_s / per_step)
                     checks = set(np.linspace(total_steps / args.points, total_steps, args.points).astype(int).tolist())
                 for g in opt.param_groups:
@@ -97,7 +98,7 @@ def main() -> None:
                 step += 1
                 seen += len(y)
                 if total_steps is not None and step in checks:
-                    points.append({"step": step, "samples_seen": seen, "train_s": time.perf_counter() - t_start,
+                    points.append({"step": step, "samples_seen": seen, "train_s": time.process_time() - t_start,
                                    **evaluate()})
                     print(setting, json.dumps({k: round(v, 3) if isinstance(v, float) else v for k, v in points[-1].items()}))
                 if total_steps is not None and step >= total_steps:

@@ -25,11 +25,13 @@ def test_known_answers():
 
 
 def test_pair_store_statistics_use_its_object_mask(tmp_path, data_dir):
-    spec = PairSpec(crop_px=24, augment={**PairSpec().augment, "hand": 0.0, "background": 0.0, "kinect_depth": 0.0,
-                                         "depth_noise_mm": 0.0})
-    synthesize(tmp_path / "p.zarr", "lego", data_dir / "objects/lego/model.ply", 0.12, 32, spec, seed=1,
-               chunk_pairs=16, shard_chunks=1)
-    s = pair_stats(tmp_path / "p.zarr")
-    # rendered object pixels all have depth, and nothing but the object is near its depth
+    aug = {**PairSpec().augment, "hand": 0.0, "background": 0.0, "kinect_depth": 0.0, "depth_noise_mm": 0.0}
+    for name, holes in (("none", 0.0), ("kinect", 1.0)):
+        synthesize(tmp_path / f"{name}.zarr", "lego", data_dir / "objects/lego/model.ply", 0.12, 32,
+                   PairSpec(crop_px=24, augment={**aug, "holes": holes}), seed=1, chunk_pairs=16, shard_chunks=1)
+    s = pair_stats(tmp_path / "none.zarr")
+    # without the hole model, rendered object pixels all have depth, and nothing but the object is near its depth
     assert s["images"] == 32 and s["hole_rate"] == 0.0 and s["near_background"] == 0.0
     assert 0 < s["mean_r"] < 255
+    # with it, about the captures' share of the object loses its depth (synth.KINECT_HOLES)
+    assert 0.1 < pair_stats(tmp_path / "kinect.zarr")["hole_rate"] < 0.35

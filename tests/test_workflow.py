@@ -136,12 +136,13 @@ def test_tiny_training_jobs(tiny_run):
     proc = run_snakemake(["train", "-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "more.yaml"], cwd=workdir)
     jobs = job_counts(proc.stdout)
     assert jobs["synthesize"] == 1 and jobs["train_model"] == 3     # multi, generic, loo_lego
+    assert jobs["models_report"] == 1
     assert jobs.get("prepare_object") == 1 and "simulate_session" not in jobs
     # the whole DAG: the trackers using those models are rerun and rescored, nothing else
     jobs = job_counts(run_snakemake(["-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "more.yaml"],
                                     cwd=workdir).stdout)
-    assert jobs == {"prepare_object": 1, "gather_models_info": 1, "synthesize": 1, "train_model": 3, "track": 3,
-                    "score_tracker": 3, "tables": 1, "plots": 1, "all": 1, "total": 15}
+    assert jobs == {"prepare_object": 1, "gather_models_info": 1, "synthesize": 1, "train_model": 3, "models_report": 1,
+                    "track": 3, "score_tracker": 3, "tables": 1, "plots": 1, "all": 1, "total": 16}
 
 
 def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):
@@ -257,3 +258,29 @@ def test_tiny_full_reproduction_tables_and_report(tiny_run):
     fails("results/predictions/static_csv/lego/occlusion_0.parquet", "import_predictions",
           ("config/tiny.yaml", "ext.yaml"), needle="prediction_pose.csv")
 
+
+
+def test_tiny_fine_tuning_from_a_pretrained_model(tiny_run):
+    """train.init: pretrained on the real DAG, the tiny run's generic model standing in for the
+    committed one: specific, multi and leave-one-out are fine-tuned from it, generic is not
+    trained but used as it is by its tracker."""
+    import shutil
+
+    from sixdof.training import load_model
+
+    workdir = tiny_run
+    shutil.copytree(workdir / "results/models/generic", workdir / "pre/generic")
+    (workdir / "pre.yaml").write_text("train:\n  init: pretrained\n  pretrained: pre/generic\n  finetune_lr: 0.0002\n")
+    jobs = job_counts(run_snakemake(["train", "-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "pre.yaml"],
+                                    cwd=workdir).stdout)
+    assert jobs["train_model"] == 3 and jobs["models_report"] == 1     # specific_lego, multi, loo_lego
+    run_snakemake(["results/models/specific_lego", "--cores", "1", "--configfile", "config/tiny.yaml", "pre.yaml"],
+                  cwd=workdir)
+    _, meta = load_model(workdir / "results/models/specific_lego")
+    _, pre = load_model(workdir / "pre/generic")
+    assert meta["training"]["init"]["model"] == "pre/generic" and meta["training"]["lr"] == 0.0002
+    assert meta["training"]["init"]["config_hash"] == pre["training"]["config_hash"] and meta["mean"] == pre["mean"]
+    # the generic tracker reads the pretrained folder: its jobs wait for no training
+    proc = run_snakemake(["results/predictions/generic/lego/occlusion_0.parquet", "-n", "--quiet", "rules",
+                          "--forcerun", "track", "--configfile", "config/tiny.yaml", "pre.yaml"], cwd=workdir)
+    assert "train_model" not in job_counts(proc.stdout)

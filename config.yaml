@@ -34,6 +34,9 @@ synth:
   # depend on the worker count)
   threads: 1
 train:
+  # the learned models start from the committed pretrained generic model (data/pretrained/generic,
+  # made from config/pretrain.yaml: README "Pretrained model"); the generic row is that model
+  init: pretrained
   architecture: garon2018
   width: 0.25
   # 3 epochs of at most 3000 pairs (cosine learning-rate decay), multi-object models included (the paper: 25 epochs, 200k pairs

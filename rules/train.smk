@@ -10,7 +10,7 @@ rule train_model:
         curve=report("results/training/{model}.png", category="Training", caption="../docs/report/training_curve.rst"),
     params:
         plan=lambda wc: MODEL_PLAN[wc.model],
-        train=config["train"],
+        train=TRAIN_SETTINGS,
         seed=lambda wc: object_seed(f"train:{wc.model}"),
         checkpoint_dir="resources/checkpoints/{model}",
     log:

@@ -535,6 +535,13 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
 PROVENANCE = "provenance.json"
 
 
+def _repo_relative(path, repo_dir) -> str:
+    """``path`` relative to ``repo_dir`` when it lies inside it (Snakemake hands config files
+    over as absolute paths), else as given."""
+    p, root = Path(path).resolve(), Path(repo_dir).resolve()
+    return str(p.relative_to(root)) if p.is_relative_to(root) else str(path)
+
+
 def export_pretrained(model_dir_in, out_dir, config_files: list, repo_dir=".") -> dict:
     """Copy a trained model to ``out_dir`` with ``provenance.json``: the commit of the code that
     made it (``git rev-parse HEAD`` of ``repo_dir``) and whether the work tree had uncommitted
@@ -554,7 +561,8 @@ def export_pretrained(model_dir_in, out_dir, config_files: list, repo_dir=".") -
 
     prov = {"model": src.name, "commit": git("rev-parse", "HEAD"),
             "dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
-            "config_files": {str(c): hashlib.sha256(Path(c).read_bytes()).hexdigest() for c in config_files},
+            "config_files": {_repo_relative(c, repo_dir): hashlib.sha256(Path(c).read_bytes()).hexdigest()
+                             for c in config_files},
             "config_hash": tr["config_hash"], "samples_seen": tr["samples_seen"], "best_val_loss": tr["best_val_loss"],
             "val_correlation": tr["val_correlation"], "objects": meta["objects"], "device": tr["device"],
             "train_s": float(sum(h["train_s"] for h in tr["history"]))}

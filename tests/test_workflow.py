@@ -30,8 +30,10 @@ def test_dry_run_default_and_paper(workdir):
     assert default["ground_truth_sequence"] == 3 * 27 and paper["ground_truth_sequence"] == 11 * 27
     assert default["object_calibration"] == 3 and default["accuracy_report"] == 1
     # training: 9 objects at the default setting, 3 sweep settings of dragon, 3 baseline sets;
-    # 3 specific + multi + generic + 3 leave-one-out + 3 sweep + 3 Garon & Lalonde 2017 models
-    assert default["synthesize"] == 9 + 3 + 3 and default["train_model"] == 3 + 1 + 1 + 3 + 3 + 3
+    # 3 specific + multi + 3 leave-one-out (fine-tuned) + 3 sweep + 3 Garon & Lalonde 2017 models;
+    # generic is the committed pretrained model (train.init: pretrained), not trained by the run
+    assert default["synthesize"] == 9 + 3 + 3 and default["train_model"] == 3 + 1 + 3 + 3 + 3
+    assert default["models_report"] == 1
     # tracking: one job per (tracker, object): 7 Table 3 trackers and 2 sanity ones on 3 objects,
     # 3 sweep trackers on dragon; one score file per tracker
     assert default["track"] == 9 * 3 + 3 and default["score_tracker"] == 9 + 3

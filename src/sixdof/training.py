@@ -373,8 +373,7 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
             log.info("epoch %d: train %.4f, val %.4f, %.0f samples/s", epoch, history[-1]["train_loss"], val,
                      history[-1]["samples_per_s"])
         if val < best["val_loss"]:
-            best = {"val_loss": val, "epoch": epoch, "state": {k: v.detach().clone() for k, v in net.state_dict().items()},
-                    "corr": corr}
+            best = {"val_loss": val, "epoch": epoch, "state": {k: v.detach().clone() for k, v in net.state_dict().items()}}
         if ckpt is not None:
             ckpt.parent.mkdir(parents=True, exist_ok=True)
             with atomic.atomic_path(ckpt) as tmp:
@@ -399,7 +398,7 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
 
 
 def models_report(model_dirs: dict, out_csv, out_md):
-    """One row per model (``{name: folder}``): role objects, where it started (``init``), pairs
+    """One row per model (``{name: folder}``): how many objects it saw, where it started (``init``), pairs
     seen, best validation loss, the held-out correlation of each output (:data:`OUTPUTS`), and
     training time; CSV and Markdown, written atomically."""
     import pandas as pd

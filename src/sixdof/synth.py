@@ -168,6 +168,16 @@ def _intrinsic_arrays(intr, n_dims: int):
     return [k[:, j].reshape(shape) if n_dims == 3 else k[0, j] for j in range(4)]
 
 
+def _pixel_rays(shape, intr):
+    """The pinhole ray of every pixel centre, :math:`((u - c_x)/f_x, (v - c_y)/f_y)`, shaped to
+    broadcast against an image (H, W) or a batch (N, H, W) with one :class:`Intrinsics` per image
+    (crops are undistorted: no distortion model)."""
+    fx, fy, cx, cy = _intrinsic_arrays(intr, len(shape))
+    H, W = shape[-2:]
+    u, v = np.meshgrid(np.arange(W, dtype=np.float32), np.arange(H, dtype=np.float32))
+    return (u - cx) / fx, (v - cy) / fy
+
+
 def _max3x3(z):
     """3 x 3 maximum filter over the last two axes (edges replicated)."""
     p = np.pad(z, [(0, 0)] * (z.ndim - 2) + [(1, 1), (1, 1)], mode="edge")
@@ -182,11 +192,9 @@ def depth_normals(depth_m, intr) -> np.ndarray:
     :math:`P = z\\,((u - c_x)/f_x, (v - c_y)/f_y, 1)`. Background pixels are filled from their
     neighbours first so that silhouettes keep one-sided differences."""
     z = np.asarray(depth_m, dtype=np.float32)
-    fx, fy, cx, cy = _intrinsic_arrays(intr, z.ndim)
     filled = np.where(z > 0, z, _max3x3(z))
-    H, W = z.shape[-2:]
-    u, v = np.meshgrid(np.arange(W, dtype=np.float32), np.arange(H, dtype=np.float32))
-    P = np.stack([(u - cx) / fx * filled, (v - cy) / fy * filled, filled], axis=-1)
+    x, y = _pixel_rays(z.shape, intr)
+    P = np.stack([x * filled, y * filled, filled], axis=-1)
     n = np.cross(np.gradient(P, axis=-2), np.gradient(P, axis=-3))
     norm = np.linalg.norm(n, axis=-1, keepdims=True)
     n = np.where(norm > 0, n / np.maximum(norm, 1e-12), np.array([0.0, 0.0, -1.0], np.float32))
@@ -207,11 +215,9 @@ def view_directions(depth_m, intr) -> np.ndarray:
     :math:`-((u - c_x)/f_x, (v - c_y)/f_y, 1) / |\\cdot|`, for one image or a batch
     (:func:`depth_normals`'s conventions)."""
     depth_m = np.asarray(depth_m)
-    fx, fy, cx, cy = _intrinsic_arrays(intr, depth_m.ndim)
-    H, W = depth_m.shape[-2:]
-    u, v = np.meshgrid(np.arange(W, dtype=np.float32), np.arange(H, dtype=np.float32))
+    x, y = _pixel_rays(depth_m.shape, intr)
     one = np.ones(depth_m.shape, np.float32)
-    view = -np.stack([(u - cx) / fx * one, (v - cy) / fy * one, one], axis=-1)
+    view = -np.stack([x * one, y * one, one], axis=-1)
     return view / np.linalg.norm(view, axis=-1, keepdims=True)
 
 

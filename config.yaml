@@ -1,5 +1,5 @@
 # Default configuration: a full reproduction on the embedded data, sized for 2 CPU cores.
-# The paper's scale is config/paper.yaml. Every key is described in schemas/config.schema.yaml.
+# The paper's scale is config/paper.yaml. Every key is described in src/sixdof/schemas/config.schema.yaml.
 seed: 0
 objects_sheet: data/objects.tsv
 objects:

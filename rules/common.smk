@@ -3,6 +3,7 @@ import json
 
 from snakemake.utils import validate
 
+from sixdof.formats import SCHEMA_DIR
 from sixdof.objects import read_objects_sheet, select_objects
 from sixdof.hashing import config_hash, derive_seed
 from sixdof.render import select_platform
@@ -11,13 +12,13 @@ from sixdof.render import select_platform
 select_platform()
 
 
-validate(config, "../schemas/config.schema.yaml")
+validate(config, str(SCHEMA_DIR / "config.schema.yaml"))
 
 # provenance of the packaged sequences: only the sections they depend on (a new tracker or model
 # setting must not repackage the data)
 CAPTURE_HASH = config_hash({k: config[k] for k in ("seed", "capture", "simulate", "calibration", "package")})
 OBJECTS = read_objects_sheet(config["objects_sheet"])
-validate(OBJECTS, "../schemas/objects.schema.yaml")
+validate(OBJECTS, str(SCHEMA_DIR / "objects.schema.yaml"))
 
 BENCHMARK_OBJECTS = select_objects(OBJECTS, "benchmark", config["objects"]["benchmark"])
 OTHER_OBJECTS = select_objects(OBJECTS, "other", config["objects"]["other"])

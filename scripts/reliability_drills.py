@@ -9,6 +9,14 @@ the workflow under --work:
    group) at --kills points spread over the DAG (after a random share of the jobs has finished,
    drawn from --seed), each time resumed with ``--unlock`` then ``--rerun-incomplete``; its
    final tables must equal the reference's.
+4. ``stage_kills``: a fresh run killed with SIGKILL while a job of each of --kill-in (default
+   ``train_model`` and ``track``) is running, a second after it started, then resumed the same way;
+   its final tables must equal the reference's.
+5. ``disk_full``: the DAG run up to one sequence's ground truth, then its ``package_sequence`` job
+   run with ``results/sequences`` on a tmpfs of --disk-kb KiB that the store cannot fit in (needs
+   root to mount): the job must fail with the error in its log and leave no store, no temporary
+   folder and none of the job's other outputs; with the tmpfs unmounted the same job then writes
+   a store identical to the reference's.
 
     .venv/bin/python scripts/reliability_drills.py --kills 5 --out results/drills.json
 
@@ -32,7 +40,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = str(ROOT / ".venv/bin/snakemake")
-COPY = ("Snakefile", "rules", "workflow_scripts", "schemas", "config", "config.yaml", "envs", "docs", "profiles")
+COPY = ("Snakefile", "rules", "workflow_scripts", "config", "config.yaml", "envs", "docs", "profiles")
 TABLES = ("table3.csv", "table3.md", "table2.csv", "table2.md")
 
 
@@ -100,6 +108,85 @@ def killed_run(cwd: Path, configs, kills: int, rng) -> list:
     return events
 
 
+def stage_kills(cwd: Path, configs, rules, delay_s: float = 1.0) -> list:
+    """Kill the whole run while a job of each rule in ``rules`` runs (``delay_s`` after it
+    started), unlock, go on; then finish the run."""
+    events = []
+    for k, rule in enumerate(rules):
+        log = cwd / f"stage_{k}.log"
+        with open(log, "w") as fh:
+            proc = subprocess.Popen([SNAKEMAKE, "--cores", "2", "--rerun-incomplete", "--configfile", *configs],
+                                    cwd=cwd, stdout=fh, stderr=subprocess.STDOUT, start_new_session=True)
+            seen = None
+            while proc.poll() is None:
+                if rule in running_rules(log):
+                    seen = seen or time.time()
+                    if time.time() - seen >= delay_s:
+                        break
+                time.sleep(0.1)
+            if proc.poll() is not None:
+                events.append({"rule": rule, "killed": False, "note": "no job of this rule ran before the run ended"})
+                continue
+            interrupted = running_rules(log)
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        events.append({"rule": rule, "killed": rule in interrupted, "running": interrupted,
+                       "after_jobs": finished_jobs(log)})
+        print(f"stage kill {k + 1}: in {rule}, running {interrupted}", flush=True)
+        subprocess.run([SNAKEMAKE, "--unlock", "--configfile", *configs], cwd=cwd, capture_output=True, check=True)
+    run(cwd, configs, ["--rerun-incomplete"], log="stage_final.log")
+    return events
+
+
+def _store_digest(store: Path) -> str:
+    import hashlib
+
+    sys.path.insert(0, str(ROOT / "src"))
+    from sixdof.sequences import open_sequence
+
+    s = open_sequence(store)
+    h = hashlib.sha256()
+    for a in (s.rgb(slice(None)), s.depth_mm(slice(None)), s.poses, s.valid, s.timestamps):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+def disk_full(cwd: Path, configs, ref: Path, size_kb: int) -> dict:
+    """Package one sequence with ``results/sequences`` on a tiny tmpfs (see the module docstring)."""
+    stores = sorted(p.relative_to(ref) for p in (ref / "results/sequences").glob("*/*.zarr"))
+    if not stores:
+        return {"ran": False, "note": "the reference run packaged no sequence"}
+    store = stores[0]
+    obj, seq = store.parent.name, store.stem
+    run(cwd, configs, [f"results/ground_truth/{obj}/{seq}.parquet"], log="diskfull_prep.log")
+    mnt = cwd / "results/sequences"
+    mnt.mkdir(parents=True, exist_ok=True)
+    m = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size_kb}k", "tmpfs", str(mnt)], capture_output=True, text=True)
+    if m.returncode != 0:
+        return {"ran": False, "note": f"mount failed: {m.stderr.strip()}"}
+    try:
+        target = f"results/sequences/{obj}/{seq}.zarr"
+        log = cwd / "diskfull.log"
+        with open(log, "w") as fh:
+            proc = subprocess.run([SNAKEMAKE, target, "--cores", "1", "--configfile", *configs], cwd=cwd,
+                                  stdout=fh, stderr=subprocess.STDOUT)
+        job_log = cwd / f"logs/package/{obj}/{seq}.log"
+        text = job_log.read_text(errors="replace") if job_log.exists() else log.read_text(errors="replace")
+        left = sorted(str(p.relative_to(mnt)) for p in mnt.rglob("*"))
+        others = [str(p) for p in (cwd / f"results/markers/{obj}/{seq}.npz", cwd / f"results/markers/{obj}/{seq}.png")
+                  if p.exists()]
+        res = {"ran": True, "sequence": f"{obj}/{seq}", "tmpfs_kb": size_kb, "job_failed": proc.returncode != 0,
+               "no_space_in_log": "No space left on device" in text or "ENOSPC" in text,
+               "left_on_tmpfs": [x for x in left if x != obj], "other_outputs_left": others}
+    finally:
+        subprocess.run(["umount", str(mnt)], check=True)
+    run(cwd, configs, [target], log="diskfull_resume.log")
+    res["resumed_identical_to_reference"] = _store_digest(cwd / target) == _store_digest(ref / target)
+    res["passed"] = bool(res["job_failed"] and res["no_space_in_log"] and not res["left_on_tmpfs"]
+                         and not res["other_outputs_left"] and res["resumed_identical_to_reference"])
+    return res
+
+
 def compare_predictions(a: Path, b: Path) -> dict:
     import pyarrow.parquet as pq
 
@@ -125,6 +212,8 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--work", default="/tmp/sixdof-drills")
     ap.add_argument("--out", default="results/drills.json")
+    ap.add_argument("--kill-in", nargs="+", default=["train_model", "track"])
+    ap.add_argument("--disk-kb", type=int, default=512)
     a = ap.parse_args()
     work = Path(a.work)
     report = {"config": a.config}
@@ -142,8 +231,15 @@ def main():
     report["killed_predictions"] = compare_predictions(ref, killed)
     left = subprocess.run([SNAKEMAKE, "-n", "--configfile", *a.config], cwd=killed, capture_output=True, text=True)
     report["killed_nothing_left"] = "Nothing to be done" in left.stdout + left.stderr
+    staged = workflow_copy(work / "stage_kills")
+    report["stage_kills"] = stage_kills(staged, a.config, a.kill_in)
+    report["stage_kills_tables_identical"] = same_tables(ref, staged)
+    report["stage_kills_predictions"] = compare_predictions(ref, staged)
+    report["disk_full"] = disk_full(workflow_copy(work / "disk_full"), a.config, ref, a.disk_kb)
     ok = (all(report["same_seed_tables_identical"].values()) and all(report["killed_tables_identical"].values())
-          and report["killed_nothing_left"] and sum(e["killed"] for e in report["kills"]) >= min(a.kills, 5))
+          and report["killed_nothing_left"] and sum(e["killed"] for e in report["kills"]) >= min(a.kills, 5)
+          and all(e["killed"] for e in report["stage_kills"]) and all(report["stage_kills_tables_identical"].values())
+          and report["disk_full"].get("passed", False))
     report["passed"] = bool(ok)
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(report, indent=2) + "\n")

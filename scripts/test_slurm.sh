@@ -14,7 +14,7 @@ export PATH="$ROOT/.venv/bin:$PATH"
 rm -rf "$WORK"
 for d in local slurm; do
   mkdir -p "$WORK/$d"
-  for n in Snakefile rules workflow_scripts schemas config config.yaml envs docs profiles; do
+  for n in Snakefile rules workflow_scripts config config.yaml envs docs profiles; do
     cp -r "$ROOT/$n" "$WORK/$d/"
   done
   ln -s "$ROOT/data" "$WORK/$d/data"

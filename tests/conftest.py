@@ -42,7 +42,7 @@ def run_snakemake(args, cwd=ROOT, check=True, timeout=1800):
 def workflow_copy(dst: Path) -> Path:
     """A copy of the workflow (not its results) at ``dst``, to run the DAG in."""
     dst.mkdir()
-    for name in ("Snakefile", "rules", "workflow_scripts", "schemas", "config", "config.yaml", "envs", "docs",
+    for name in ("Snakefile", "rules", "workflow_scripts", "config", "config.yaml", "envs", "docs",
                  "profiles"):
         src = ROOT / name
         (shutil.copytree if src.is_dir() else shutil.copy2)(src, dst / name)

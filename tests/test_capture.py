@@ -82,7 +82,7 @@ def test_pivot_on_simulated_session(sim, tmp_path):
 
 
 def test_no_board_detected(sim, tmp_path):
-    raw = tmp_path / "s"
+    raw = tmp_path / "dog-stability_near_2"
     shutil.copytree(sim / "raw/dog-stability_near_2", raw)
     info = json.loads((raw / "session.json").read_text())
     info["board"] = {**simulate.BOARD, "inner_corners": [8, 5]}
@@ -95,7 +95,7 @@ def test_no_board_detected(sim, tmp_path):
 def test_ingest_summary_and_bad_session(sim, tmp_path):
     s = capture.ingest_session(sim / "raw/dog-interaction_full", tmp_path / "i.json")
     assert s["kinect_frames"] == 18 and 29 < s["kinect_fps"] < 31 and 2 < s["color_depth_lag_ms"] < 13
-    raw = tmp_path / "bad"
+    raw = tmp_path / "bad" / "dog-interaction_full"
     shutil.copytree(sim / "raw/dog-interaction_full", raw)
     (raw / "kinect/color/000003.png").write_bytes(b"not a png")
     with pytest.raises(Exception, match="000003.png"):

@@ -59,7 +59,7 @@ def test_bad_release_folders(tmp_path):
         import_release(tmp_path / "nope", tmp_path / "x.zarr")
     d = tmp_path / "lego_stability_near_1"
     d.mkdir()
-    (d / "camera.json").write_text(json.dumps({"focalX": 1, "focalY": 1, "centerX": 0, "centerY": 0, "width": 4, "height": 4}))
+    (d / "camera.json").write_text(json.dumps({"focalX": 300, "focalY": 300, "centerX": 80, "centerY": 60, "width": 160, "height": 120}))
     np.save(d / "poses.npy", np.zeros((3, 12)))
     with pytest.raises(ExchangeFormatError, match=r"poses.npy: expected shape \(N, 16\)"):
         import_release(d, tmp_path / "x.zarr")

@@ -24,7 +24,7 @@ def merged_config(*files):
     cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
     for f in files:
         update(cfg, yaml.safe_load((ROOT / f).read_text()))
-    validate(cfg, str(ROOT / "schemas/config.schema.yaml"))
+    validate(cfg, str(ROOT / "src/sixdof/schemas/config.schema.yaml"))
     return cfg
 
 

@@ -82,7 +82,7 @@ def test_truncated_store_is_detected(tmp_path, rng):
     p = write_sequence(tmp_path / "s.zarr", rgb, depth, poses, valid, times, INTR, frames_per_shard=4)
     shard_dirs = sorted((p / "depth" / "c").iterdir())
     shutil.rmtree(shard_dirs[-1])
-    with pytest.raises(SequenceFormatError, match="truncated: 2 of 3 shard files"):
+    with pytest.raises(SequenceFormatError, match="truncated: 2 of 3 chunk files"):
         open_sequence(p)
 
 

@@ -3,7 +3,7 @@
 rotation angle in degrees (:mod:`sixdof.metrics`)."""
 from __future__ import annotations
 
-import json
+from .formats import read_json
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +20,7 @@ TARGETS = {"time_offset_ms": 1.0, "kinect_mm": 1.0, "kinect_deg": 0.1, "object_m
 
 
 def _j(p):
-    return json.loads(Path(p).read_text())
+    return read_json(p)
 
 
 def accuracy_report(truth_root, sync_json, kinect_json, pivot_json, depth_json, objcal_jsons: dict,

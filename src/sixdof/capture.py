@@ -9,7 +9,6 @@ marker body, ``obj`` mesh. All chains follow the paper:
 """
 from __future__ import annotations
 
-import json
 import logging
 from pathlib import Path
 
@@ -18,6 +17,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from . import atomic, kinect, vicon
+from .formats import read_json
 from .calibration import (CalibrationError, apply_depth_correction, board_from_corners, detect_checkerboard,
                           fit_depth_correction, fit_sphere, icp_candidates, icp_point_to_plane, solve_pnp)
 from .camera import depth_mm_to_m, depth_to_points, normalized_rays, project
@@ -27,18 +27,65 @@ from .geometry import inverse, m_to_mm, make_pose, mm_to_m, pose_from_euler, tra
 log = logging.getLogger("sixdof.capture")
 
 
-def _session_info(session_dir) -> dict:
-    p = Path(session_dir) / "session.json"
-    try:
-        return json.loads(p.read_text())
-    except FileNotFoundError:
-        raise CalibrationError(f"{p}: session description not found") from None
-    except json.JSONDecodeError as exc:
-        raise CalibrationError(f"{p}: not valid JSON ({exc})") from None
+def _folder_kind(name: str):
+    """``(kind, object, sequence)`` that a session folder's name implies (docs/raw_formats.md)."""
+    import re
+
+    fixed = {"calib_checkerboard": "checkerboard", "calib_depth_target": "depth_target", "calib_background": "background"}
+    if name in fixed:
+        return fixed[name], None, None
+    if re.fullmatch(r"calib_pivot_[0-9]+", name):
+        return "pivot", None, None
+    obj, _, rest = name.partition("-")
+    if not rest:
+        return None, None, None
+    return ("objcal", obj, None) if rest == "objcal" else ("sequence", obj, rest)
+
+
+def session_info(session_dir) -> dict:
+    """``session.json`` of a session folder, checked against ``schemas/session.schema.yaml`` and
+    against its folder: the folder's name fixes the session, its kind, its object and its
+    sequence (a description that disagrees is rejected, never trusted over the folder); a
+    sequence's scenario and params must be those of its name (:func:`sixdof.scenarios.parse_sequence`)."""
+    from .scenarios import parse_sequence
+
+    session_dir = Path(session_dir)
+    p = session_dir / "session.json"
+    info = read_json(p, "session", CalibrationError, "session description")
+    name = session_dir.name
+    if info["session"] != name:
+        raise CalibrationError(f"{p}: key 'session': {info['session']!r} does not match the folder name {name!r}")
+    kind, obj, seq = _folder_kind(name)
+    if kind is None:
+        raise CalibrationError(f"{p}: folder name {name!r} is not a session name (calib_pivot_<k>, calib_checkerboard, "
+                               f"calib_depth_target, calib_background, <object>-objcal or <object>-<sequence>)")
+    if info["kind"] != kind:
+        raise CalibrationError(f"{p}: key 'kind': {info['kind']!r}, but the folder name {name!r} is a {kind!r} session")
+    if obj is not None and info.get("object") != obj:
+        raise CalibrationError(f"{p}: key 'object': {info.get('object')!r} does not match the folder name {name!r}")
+    if seq is not None:
+        if info.get("sequence") != seq:
+            raise CalibrationError(f"{p}: key 'sequence': {info.get('sequence')!r} does not match the folder name "
+                                   f"{name!r} (expected {seq!r})")
+        try:
+            parsed = parse_sequence(seq)
+        except ValueError as exc:
+            raise CalibrationError(f"{p}: key 'sequence': {exc}") from None
+        if info.get("scenario", parsed["scenario"]) != parsed["scenario"]:
+            raise CalibrationError(f"{p}: key 'scenario': {info['scenario']!r}, but {seq!r} is a {parsed['scenario']!r} sequence")
+        for k, v in (info.get("params") or {}).items():
+            if k in parsed["params"] and parsed["params"][k] != v:
+                raise CalibrationError(f"{p}: key 'params.{k}': {v!r}, but the sequence {seq!r} has {parsed['params'][k]!r}")
+    if kind == "pivot":
+        nc, nr = info["board"]["inner_corners"]
+        if info["corner_index"] >= nc * nr:
+            raise CalibrationError(f"{p}: key 'corner_index': {info['corner_index']}, expected below {nc * nr} "
+                                   f"(the board's {nc}x{nr} inner corners)")
+    return info
 
 
 def _load_json(path) -> dict:
-    return json.loads(Path(path).read_text())
+    return read_json(path, error=CalibrationError)
 
 
 def _pose(d) -> np.ndarray:
@@ -49,7 +96,7 @@ def _pose(d) -> np.ndarray:
 def ingest_session(session_dir, out_json) -> dict:
     """Parse and validate every raw file of a session; write a summary (frames, gaps, rates)."""
     session_dir = Path(session_dir)
-    info = _session_info(session_dir)
+    info = session_info(session_dir)
     subjects = {"pivot": ["Board", "Probe"], "checkerboard": ["Kinect", "Board"], "depth_target": ["Kinect", "Target"],
                 "background": ["Kinect"]}
     need = subjects.get(info["kind"], ["Kinect", info.get("object", "")])
@@ -77,7 +124,7 @@ def pivot_calibration(pivot_dirs, out_json) -> dict:
     calibrated corners."""
     corners, rows, board = [], [], None
     for d in pivot_dirs:
-        info = _session_info(d)
+        info = session_info(d)
         vl = vicon.read_vicon_csv(Path(d) / "vicon.csv", require_subjects=["Board", "Probe"])
         T_b = vl.segment("Board")
         tip = vl.markers["Probe:Tip"]
@@ -111,7 +158,7 @@ def pivot_calibration(pivot_dirs, out_json) -> dict:
 # ------------------------------------------------------------------------ board corners
 def detect_board_corners(session_dir, out_npz, min_frames: int = 10) -> dict:
     """Checkerboard corners in every colour frame of the board session (sub-pixel)."""
-    info = _session_info(session_dir)
+    info = session_info(session_dir)
     rec = kinect.open_recording(session_dir)
     inner = tuple(info["board"]["inner_corners"])
     n = rec.n_frames("color")
@@ -175,7 +222,7 @@ class Chain:
         trajectory (:func:`sixdof.vicon.segment_at`); 0 interpolates the raw samples."""
         self.smooth_s = float(smooth_s)
         self.dir = Path(session_dir)
-        self.info = _session_info(session_dir)
+        self.info = session_info(session_dir)
         self.log = vicon.read_vicon_csv(self.dir / "vicon.csv", require_subjects=["Kinect"])
         self.T_kntm_to_knt = _pose(_load_json(kinect_json)["T_kntm_to_knt"])
         self.delta = _load_json(sync_json)["delta_s"]

@@ -130,12 +130,11 @@ def run_job(objects: list, pair_stores: list, sequence_stores: list, meshes: lis
             margin: float, out_csv, out_md, n_pairs: int = 512, every: int = 3) -> pd.DataFrame:
     """The Snakemake job: per benchmark object (lists aligned with ``objects``; ``sequence_stores``
     holds one list per object), the pair side and the capture side, then :func:`gap_report`."""
-    import json
-    from pathlib import Path
+    from .formats import read_json
 
     rows = []
     for obj, pairs, seqs, mesh, info in zip(objects, pair_stores, sequence_stores, meshes, infos):
-        width_m = float(json.loads(Path(info).read_text())["width_m"])
+        width_m = float(read_json(info)["width_m"])
         rows.append({"object": obj, "side": "pairs", **pair_stats(pairs, n_pairs)})
         rows.append({"object": obj, "side": "captures", **capture_stats(seqs, mesh, width_m, margin, crop_px, every)})
     return gap_report(rows, out_csv, out_md)

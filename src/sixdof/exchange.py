@@ -50,19 +50,37 @@ def write_pose_csv(path, poses) -> None:
 
 
 def read_pose_csv(path) -> np.ndarray:
+    """``prediction_pose.csv`` / ``ground_truth_pose.csv`` as (N, 4, 4): a header row (optional),
+    then one row of 16 values per frame (row-major 4x4). A row of 16 NaN (``nan``) is the "lost"
+    marker of a tracker that has no pose for the frame (docs/tracking.md); any other non-finite or
+    non-numeric value, or a row of another length, is rejected with its line and column."""
+    from .formats import read_text
+
     path = Path(path)
-    try:
-        rows = list(csv.reader(io.StringIO(path.read_text())))
-    except FileNotFoundError:
-        raise ExchangeFormatError(f"{path}: pose file not found") from None
-    data = rows[1:] if rows and not _is_number(rows[0][0]) else rows
-    try:
-        arr = np.array([[float(x) for x in r] for r in data if r], dtype=np.float64)
-    except ValueError:
-        raise ExchangeFormatError(f"{path}: non-numeric pose values") from None
-    if arr.ndim != 2 or arr.shape[1] != 16:
-        raise ExchangeFormatError(f"{path}: expected 16 values a row, got shape {arr.shape}")
-    return arr.reshape(-1, 4, 4)
+    rows = list(csv.reader(io.StringIO(read_text(path, ExchangeFormatError, "pose file"))))
+    first = 1 if rows and rows[0] and not _is_number(rows[0][0]) else 0
+    out = []
+    for ln, r in enumerate(rows[first:], start=first + 1):
+        if not r:
+            continue
+        if len(r) != 16:
+            raise ExchangeFormatError(f"{path}, line {ln}: {len(r)} values, expected 16 (a row-major 4x4 pose)")
+        vals = []
+        for col, x in enumerate(r, start=1):
+            try:
+                vals.append(float(x))
+            except ValueError:
+                raise ExchangeFormatError(f"{path}, line {ln}, column {col}: {x!r} is not a number") from None
+        vals = np.array(vals)
+        lost = np.isnan(vals)
+        if not (np.isfinite(vals).all() or lost.all()):
+            col = int(np.nonzero(~np.isfinite(vals))[0][0]) + 1
+            raise ExchangeFormatError(f"{path}, line {ln}, column {col}: {r[col - 1]!r}: a pose is 16 finite values, "
+                                      f"or 16 NaN for a lost frame")
+        out.append(vals)
+    if not out:
+        raise ExchangeFormatError(f"{path}: no pose rows")
+    return np.array(out).reshape(-1, 4, 4)
 
 
 def _is_number(s) -> bool:
@@ -134,47 +152,127 @@ def release_sequences(release_dir, pattern: str) -> list[tuple[str, str]]:
     return out
 
 
-def import_release(seq_dir, out_store, fps: float = 30.0) -> Path:
-    """Package a sequence folder of the release layout into the zarr format."""
+def _release_frame_count(seq_dir: Path) -> int:
+    """Number of frames of a release folder: ``0.png .. {n-1}.png`` and ``0d.png .. {n-1}d.png``,
+    both complete (a gap or a count mismatch names the first missing file)."""
+    import re
+
+    idx = {"color": set(), "depth": set()}
+    for f in seq_dir.iterdir():
+        m = re.fullmatch(r"([0-9]+)(d?)\.png", f.name)
+        if m:
+            idx["depth" if m.group(2) else "color"].add(int(m.group(1)))
+    n = max(len(idx["color"]), len(idx["depth"]))
+    for stream, suffix in (("color", ""), ("depth", "d")):
+        missing = sorted(set(range(n)) - idx[stream])
+        if missing:
+            raise ExchangeFormatError(f"{seq_dir / f'{missing[0]}{suffix}.png'}: missing ({len(idx['color'])} colour and "
+                                      f"{len(idx['depth'])} depth PNGs in {seq_dir})")
+    return n
+
+
+def _release_image(path: Path, shape, depth: bool) -> np.ndarray:
+    """One release frame, checked: 8-bit RGB or 16-bit depth (mm), of the size camera.json gives."""
+    img = _read_png(path)
+    if depth and (img.dtype != np.uint16 or img.ndim != 2):
+        raise ExchangeFormatError(f"{path}: depth PNG must be 16-bit single channel (mm), got {img.dtype} "
+                                  f"with {1 if img.ndim == 2 else img.shape[2]} channel(s)")
+    if not depth and (img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != 3):
+        raise ExchangeFormatError(f"{path}: colour PNG must be 8-bit RGB, got {img.dtype} "
+                                  f"with {1 if img.ndim == 2 else img.shape[2]} channel(s)")
+    if img.shape[:2] != tuple(shape):
+        raise ExchangeFormatError(f"{path}: {img.shape[1]}x{img.shape[0]} pixels, camera.json says "
+                                  f"{shape[1]}x{shape[0]}")
+    return img if depth else cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def read_release_folder(seq_dir) -> dict:
+    """A sequence folder of the release layout, checked file by file and across files: camera.json
+    and meta_data.json against their schemas, as many poses as PNGs, every frame's bit depth and
+    size, finite rigid poses except on the frames meta_data.json lists as invalid, timestamps (if
+    given) one per frame and increasing, and an object and sequence that match the folder's name.
+    Returns ``rgb, depth (mm), poses_gl (N, 4, 4), valid, timestamps_s (or None), intrinsics,
+    meta, object, sequence``."""
+    from .formats import read_json
+    from .geometry import is_pose
+
     seq_dir = Path(seq_dir)
     if not seq_dir.is_dir():
         raise ExchangeFormatError(f"{seq_dir}: no such sequence folder")
-    try:
-        cam = json.loads((seq_dir / "camera.json").read_text())
-        intr = Intrinsics(cam["focalX"], cam["focalY"], cam["centerX"], cam["centerY"], int(cam["width"]),
-                          int(cam["height"]), tuple(cam.get("distortion") or (0.0,) * 5))
-    except FileNotFoundError:
-        raise ExchangeFormatError(f"{seq_dir / 'camera.json'}: not found") from None
-    except (KeyError, ValueError, json.JSONDecodeError) as exc:
-        raise ExchangeFormatError(f"{seq_dir / 'camera.json'}: malformed ({exc})") from None
-    try:
-        flat = np.load(seq_dir / "poses.npy")
-    except FileNotFoundError:
-        raise ExchangeFormatError(f"{seq_dir / 'poses.npy'}: not found") from None
-    if flat.ndim != 2 or flat.shape[1] != 16:
-        raise ExchangeFormatError(f"{seq_dir / 'poses.npy'}: expected shape (N, 16), got {flat.shape}")
-    n = len(flat)
-    meta = {}
-    if (seq_dir / "meta_data.json").is_file():
-        meta = json.loads((seq_dir / "meta_data.json").read_text())
-    rgb = np.stack([cv2.cvtColor(_read_png(seq_dir / f"{i}.png", cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB) for i in range(n)])
-    depth = np.stack([_read_png(seq_dir / f"{i}d.png") for i in range(n)])
-    if depth.dtype != np.uint16:
-        raise ExchangeFormatError(f"{seq_dir}: depth PNGs must be 16-bit (mm), got {depth.dtype}")
-    poses = opengl_to_opencv(flat.reshape(n, 4, 4))
-    valid = np.all(np.isfinite(flat), axis=1)
-    valid[meta.get("invalid_frames", [])] = False
-    times = np.array(meta["timestamps_s"]) if "timestamps_s" in meta else np.arange(n) / fps
+    cam_path = seq_dir / "camera.json"
+    cam = read_json(cam_path, "release_camera", ExchangeFormatError, "camera description")
+    intr = Intrinsics(cam["focalX"], cam["focalY"], cam["centerX"], cam["centerY"], cam["width"], cam["height"],
+                      tuple(cam.get("distortion") or (0.0,) * 5))
+    for key, c, size in (("centerX", intr.cx, intr.width), ("centerY", intr.cy, intr.height)):
+        if not -0.5 <= c <= size - 0.5:
+            raise ExchangeFormatError(f"{cam_path}: key '{key}': principal point {c} px outside the "
+                                      f"{intr.width}x{intr.height} image")
+    meta_path = seq_dir / "meta_data.json"
+    meta = read_json(meta_path, "release_meta", ExchangeFormatError) if meta_path.is_file() else {}
     obj, _, name = seq_dir.name.partition("_")
-    attrs = {"object": meta.get("object", obj), "sequence": meta.get("sequence", name), "fps": meta.get("fps") or fps,
-             "provenance": {"imported_from": str(seq_dir), "layout": "authors' release"}}
+    for key, want in (("object", obj), ("sequence", name)):
+        if key in meta and meta[key] != want:
+            raise ExchangeFormatError(f"{meta_path}: key '{key}': {meta[key]!r} does not match the folder name "
+                                      f"{seq_dir.name!r} (expected {want!r})")
+    pose_path = seq_dir / "poses.npy"
+    try:
+        flat = np.load(pose_path, allow_pickle=False)
+    except FileNotFoundError:
+        raise ExchangeFormatError(f"{pose_path}: not found") from None
+    except (ValueError, OSError, EOFError) as exc:
+        raise ExchangeFormatError(f"{pose_path}: not a readable .npy array ({exc})") from None
+    if flat.ndim != 2 or flat.shape[1] != 16 or not np.issubdtype(flat.dtype, np.floating):
+        raise ExchangeFormatError(f"{pose_path}: expected shape (N, 16) of floats, got {flat.shape} {flat.dtype}")
+    n = len(flat)
+    n_png = _release_frame_count(seq_dir)
+    if n_png != n:
+        raise ExchangeFormatError(f"{pose_path}: {n} poses, but {seq_dir} holds {n_png} frames (0.png.."
+                                  f"{n_png - 1}.png): one pose a frame expected")
+    invalid = np.zeros(n, bool)
+    for k, i in enumerate(meta.get("invalid_frames", [])):
+        if i >= n:
+            raise ExchangeFormatError(f"{meta_path}: key 'invalid_frames[{k}]': frame {i}, the sequence has {n} frames")
+        invalid[i] = True
+    poses_gl = flat.astype(np.float64).reshape(n, 4, 4)
+    for i in np.nonzero(~invalid)[0]:
+        if not np.isfinite(poses_gl[i]).all():
+            raise ExchangeFormatError(f"{pose_path}: row {i}: non-finite pose values, and meta_data.json does not "
+                                      f"list frame {i} in invalid_frames")
+        if not is_pose(poses_gl[i], atol=1e-4):
+            raise ExchangeFormatError(f"{pose_path}: row {i}: not a rigid transform (row-major 4x4 expected)")
+    times = None
+    if "timestamps_s" in meta:
+        times = np.array(meta["timestamps_s"], dtype=np.float64)
+        if len(times) != n:
+            raise ExchangeFormatError(f"{meta_path}: key 'timestamps_s': {len(times)} values for {n} frames")
+        if n > 1 and np.any(np.diff(times) <= 0):
+            k = int(np.nonzero(np.diff(times) <= 0)[0][0]) + 1
+            raise ExchangeFormatError(f"{meta_path}: key 'timestamps_s[{k}]': {times[k]} s after {times[k - 1]} s "
+                                      f"(strictly increasing expected)")
+    rgb = np.stack([_release_image(seq_dir / f"{i}.png", intr.shape, False) for i in range(n)])
+    depth = np.stack([_release_image(seq_dir / f"{i}d.png", intr.shape, True) for i in range(n)])
+    return {"rgb": rgb, "depth": depth, "poses_gl": poses_gl, "valid": ~invalid, "timestamps_s": times,
+            "intrinsics": intr, "meta": meta, "object": obj, "sequence": name}
+
+
+def import_release(seq_dir, out_store, fps: float = 30.0) -> Path:
+    """Package a sequence folder of the release layout (checked by :func:`read_release_folder`)
+    into the zarr format; frames listed invalid get an identity pose and ``valid`` False."""
     from .scenarios import parse_sequence
 
+    seq_dir = Path(seq_dir)
+    r = read_release_folder(seq_dir)
+    n, valid = len(r["poses_gl"]), r["valid"]
+    poses = np.tile(np.eye(4), (n, 1, 1))
+    poses[valid] = opengl_to_opencv(r["poses_gl"][valid])
+    times = r["timestamps_s"] if r["timestamps_s"] is not None else np.arange(n) / fps
+    attrs = {"object": r["object"], "sequence": r["sequence"], "fps": r["meta"].get("fps") or fps,
+             "provenance": {"imported_from": str(seq_dir), "layout": "authors' release"}}
     try:
         attrs.update(parse_sequence(attrs["sequence"]))
     except ValueError:
         attrs.update({"scenario": "unknown", "params": {}})
-    return write_sequence(out_store, rgb, depth, np.where(valid[:, None, None], poses, np.eye(4)), valid, times, intr, attrs)
+    return write_sequence(out_store, r["rgb"], r["depth"], poses, valid, times, r["intrinsics"], attrs)
 
 
 # ----------------------------------------------------------------------------------- BOP

@@ -11,8 +11,6 @@ Table layout (one row per colour frame): ``frame``, ``t_kinect_s``, ``valid`` an
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 
@@ -43,16 +41,15 @@ def ground_truth(session_dir, kinect_json, sync_json, objcal_json, out_path, max
                  smooth_ms: float = 0.0) -> dict:
     """The ground-truth table of one sequence (module docstring); ``smooth_ms``: half-window of
     the local fit of the object's Vicon trajectory (:func:`sixdof.vicon.segment_at`)."""
-    import json
-
     from .capture import Chain
+    from .formats import read_json
 
     from .geometry import ms_to_s
 
     ch = Chain(session_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms))
     obj = ch.info["object"]
-    T_obj_to_objm = np.array(json.loads(Path(objcal_json).read_text())["T_obj_to_objm"])
-    t = kinect.read_timestamps(Path(session_dir) / "kinect" / "timestamps.csv")["color"]
+    T_obj_to_objm = np.array(read_json(objcal_json)["T_obj_to_objm"])
+    t = kinect.open_recording(session_dir).times_s["color"]  # the recording's own tick length
     T_objm_knt, valid = ch.body_to_knt(obj, t, max_gap_s=max_gap_frames / ch.log.rate_hz)
     poses = np.full((len(t), 4, 4), np.nan)
     poses[valid] = T_objm_knt[valid] @ T_obj_to_objm

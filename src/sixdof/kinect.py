@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +20,7 @@ import numpy as np
 
 from . import atomic
 from .camera import Intrinsics
+from .formats import read_json, read_text
 from .geometry import is_pose
 from .images import write_png
 
@@ -29,6 +29,7 @@ TICK_S = 0.000125  # Kinect V2 timestamps count 0.125 ms ticks
 COLOR_FULL = Intrinsics(1081.37, 1081.37, 959.5, 539.5, 1920, 1080)
 DEPTH = Intrinsics(365.456, 365.456, 254.878, 205.395, 512, 424, (0.0905, -0.2682, 0.0, 0.0, 0.0951))
 STREAMS = ("color", "depth")
+MAX_BASELINE_M = 0.25  # depth-to-colour camera distance of an RGB-D sensor (Kinect V2: 0.052 m)
 
 
 class KinectFormatError(ValueError):
@@ -53,24 +54,26 @@ def write_calibration(path, calib: FactoryCalibration) -> Path:
 
 
 def read_calibration(path) -> FactoryCalibration:
+    """The factory calibration, checked against ``schemas/kinect_calibration.schema.yaml`` and for
+    what a schema cannot say: a principal point inside its image, a rigid ``T_depth_to_color``
+    with a baseline under 0.25 m."""
     path = Path(path)
-    try:
-        d = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise KinectFormatError(f"{path}: factory calibration not found") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise KinectFormatError(f"{path}: not valid JSON ({exc})") from None
-    try:
-        color, depth = Intrinsics.from_dict(d["color"]), Intrinsics.from_dict(d["depth"])
-        T = np.array(d["T_depth_to_color"], dtype=np.float64)
-        unit, tick = d.get("depth_unit", "mm"), float(d.get("timestamp_tick_s", TICK_S))
-    except (KeyError, TypeError, ValueError) as exc:
-        raise KinectFormatError(f"{path}: missing or malformed field ({exc})") from None
-    if T.shape != (4, 4) or not is_pose(T):
-        raise KinectFormatError(f"{path}: T_depth_to_color is not a 4x4 rigid transform")
-    if unit != "mm":
-        raise KinectFormatError(f"{path}: depth_unit must be 'mm', got {unit!r}")
-    return FactoryCalibration(color, depth, T, tick)
+    d = read_json(path, "kinect_calibration", KinectFormatError, "factory calibration")
+    color, depth = Intrinsics.from_dict(d["color"]), Intrinsics.from_dict(d["depth"])
+    for name, intr in (("color", color), ("depth", depth)):
+        for key, c, size in (("cx", intr.cx, intr.width), ("cy", intr.cy, intr.height)):
+            if not -0.5 <= c <= size - 0.5:
+                raise KinectFormatError(f"{path}: key '{name}.{key}': principal point {c} px outside the "
+                                        f"{intr.width}x{intr.height} image")
+    T = np.array(d["T_depth_to_color"], dtype=np.float64)
+    if not is_pose(T):
+        raise KinectFormatError(f"{path}: key 'T_depth_to_color': not a rigid transform (rotation not orthonormal "
+                                f"or last row not 0 0 0 1)")
+    baseline = float(np.linalg.norm(T[:3, 3]))
+    if baseline > MAX_BASELINE_M:
+        raise KinectFormatError(f"{path}: key 'T_depth_to_color': baseline {baseline:.4g} m, expected under "
+                                f"{MAX_BASELINE_M} m (metres, not millimetres; a Kinect V2 has 0.052 m)")
+    return FactoryCalibration(color, depth, T, float(d.get("timestamp_tick_s", TICK_S)))
 
 
 def write_timestamps(path, stamps: dict) -> Path:
@@ -87,13 +90,13 @@ def write_timestamps(path, stamps: dict) -> Path:
 def read_timestamps(path, tick_s: float = TICK_S) -> dict:
     """stream -> (N,) seconds on the Kinect clock; checks indices and strict monotonicity."""
     path = Path(path)
-    if not path.is_file():
-        raise KinectFormatError(f"{path}: timestamp file not found")
-    rows = list(csv.reader(io.StringIO(path.read_text())))
+    rows = list(csv.reader(io.StringIO(read_text(path, KinectFormatError, "timestamp file"))))
     if not rows or rows[0] != ["stream", "index", "ticks"]:
         raise KinectFormatError(f"{path}: header must be 'stream,index,ticks'")
     out: dict = {}
     for ln, row in enumerate(rows[1:], start=2):
+        if not row:  # a blank line
+            continue
         if len(row) != 3:
             raise KinectFormatError(f"{path}, line {ln}: expected 3 cells, got {len(row)}")
         stream, idx, ticks = row
@@ -110,6 +113,9 @@ def read_timestamps(path, tick_s: float = TICK_S) -> dict:
             raise KinectFormatError(f"{path}, line {ln}: {stream} timestamps not increasing "
                                     f"({lst[-1]} then {ticks} ticks)")
         lst.append(ticks)
+    for stream in STREAMS:
+        if stream not in out:
+            raise KinectFormatError(f"{path}: no {stream} rows (every recording has both streams, {', '.join(STREAMS)})")
     return {k: np.array(v, dtype=np.float64) * tick_s for k, v in out.items()}
 
 

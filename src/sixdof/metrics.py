@@ -59,26 +59,54 @@ def pose_errors(T_pred, T_gt):
 
 
 # -------------------------------------------------------------- the paper's per-frame measures
-def jitter(poses, skip_until: int = 20):
+def lost_frames(pred, gt_valid) -> np.ndarray:
+    """Frames a tracker reported lost: a NaN pose (docs/tracking.md, "Reporting a lost frame") at
+    or after the first frame with a valid ground truth, where every protocol has started the
+    tracker. A lost frame is never dropped: its error and jitter are +inf (worse than any
+    threshold, so it raises the medians and counts toward a failure). NaN poses before that frame
+    are frames the tracker was not started on, and are not scored."""
+    P = np.asarray(pred, dtype=np.float64)
+    v = np.asarray(gt_valid, bool)
+    started = np.zeros(len(P), bool)
+    if v.any():
+        started[int(np.argmax(v)):] = True
+    return started & ~np.isfinite(P.reshape(len(P), -1)).all(axis=1)
+
+
+def jitter(poses, skip_until: int = 20, lost=None):
     """Stability (Garon et al. 2018, sec. 4.1): the change between consecutive predicted poses,
     :math:`\\delta_t(t_{i-1}, t_i)` (mm) and :math:`\\delta_R(R_{i-1}, R_i)` (degrees), for the frames
-    ``i > skip_until`` (the authors' evaluation skips indices <= 20) whose two poses are known.
-    Returns ``(frame indices, mm, deg)``."""
+    ``i > skip_until`` (the authors' evaluation skips indices <= 20) whose two poses are known,
+    and +inf where either of the two is ``lost`` (:func:`lost_frames`). Returns
+    ``(frame indices, mm, deg)``."""
     P = np.asarray(poses, dtype=np.float64)
+    lost = np.zeros(len(P), bool) if lost is None else np.asarray(lost, bool)
+    known = np.isfinite(P.reshape(len(P), -1)).all(axis=1)
     i = np.arange(1, len(P))
-    ok = (i > skip_until) & np.isfinite(P[1:, 0, 0]) & np.isfinite(P[:-1, 0, 0])
+    ok = (i > skip_until) & (known[1:] | lost[1:]) & (known[:-1] | lost[:-1])
     i = i[ok]
-    return i, m_to_mm(translation_error_m(P[i - 1], P[i])), rotation_error_deg(P[i - 1], P[i])
+    mm, deg = np.full(len(i), np.inf), np.full(len(i), np.inf)
+    k = known[i] & known[i - 1]
+    mm[k] = m_to_mm(translation_error_m(P[i[k] - 1], P[i[k]]))
+    deg[k] = rotation_error_deg(P[i[k] - 1], P[i[k]])
+    return i, mm, deg
 
 
 def tracking_errors(pred, gt, gt_valid, reset):
     """Occlusion and interaction (sec. 4.2, 4.3): per-frame errors against the ground truth, on the
     frames with a valid ground truth that are not resets (their error is zero by construction and
-    the authors' evaluation drops them). Returns ``(frame indices, mm, deg)``."""
+    the authors' evaluation drops them); a lost frame (:func:`lost_frames`) scores +inf. Returns
+    ``(frame indices, mm, deg)``."""
     pred, gt = np.asarray(pred, dtype=np.float64), np.asarray(gt, dtype=np.float64)
-    ok = np.asarray(gt_valid, bool) & ~np.asarray(reset, bool) & np.isfinite(pred[:, 0, 0])
+    lost = lost_frames(pred, gt_valid)
+    known = np.isfinite(pred.reshape(len(pred), -1)).all(axis=1)
+    ok = np.asarray(gt_valid, bool) & ~np.asarray(reset, bool) & (known | lost)
     i = np.nonzero(ok)[0]
-    return i, m_to_mm(translation_error_m(pred[i], gt[i])), rotation_error_deg(pred[i], gt[i])
+    mm, deg = np.full(len(i), np.inf), np.full(len(i), np.inf)
+    k = known[i]
+    mm[k] = m_to_mm(translation_error_m(pred[i[k]], gt[i[k]]))
+    deg[k] = rotation_error_deg(pred[i[k]], gt[i[k]])
+    return i, mm, deg
 
 
 def ground_truth_speed(gt, gt_valid):
@@ -102,7 +130,7 @@ def binned_medians(values, keys, edges):
     values, keys = np.asarray(values, dtype=np.float64), np.asarray(keys, dtype=np.float64)
     med, count = [], []
     for lo, hi in zip(edges[:-1], edges[1:]):
-        sel = (keys > lo) & (keys <= hi) & np.isfinite(values)
+        sel = (keys > lo) & (keys <= hi) & ~np.isnan(values)  # a lost frame (+inf) counts
         med.append(float(np.median(values[sel])) if sel.any() else float("nan"))
         count.append(int(sel.sum()))
     return np.array(med), np.array(count)

@@ -8,10 +8,13 @@ Meshes listed here are already normalised (metres, origin at the vertex centroid
 """
 from __future__ import annotations
 
+import io
 import re
 from pathlib import Path
 
 import pandas as pd
+
+from .formats import read_text
 
 ID_PATTERN = r"^[a-z][a-z0-9_]{0,63}$"
 ROLES = ("benchmark", "other")
@@ -26,10 +29,9 @@ class ObjectsSheetError(ValueError):
 def read_objects_sheet(path) -> pd.DataFrame:
     """Read and check the sheet; returns it indexed by ``id`` with ``mesh_path`` (the sheet folder joined with ``mesh``) added."""
     path = Path(path)
-    if not path.is_file():
-        raise ObjectsSheetError(f"{path}: objects sheet not found")
+    text = read_text(path, ObjectsSheetError, "objects sheet")  # BOM and CRLF tolerant
     try:
-        df = pd.read_csv(path, sep="\t", dtype=str, keep_default_na=False, comment="#")
+        df = pd.read_csv(io.StringIO(text), sep="\t", dtype=str, keep_default_na=False, comment="#")
     except Exception as exc:
         raise ObjectsSheetError(f"{path}: cannot parse as TSV ({exc})") from None
     missing = [c for c in ("id", "mesh", "role") if c not in df.columns]
@@ -111,13 +113,12 @@ def prepare_object(mesh_path, info_path, points_path, preview_path, object_id: s
 
 def gather_models_info(info_paths, out_path) -> dict:
     """One ``models_info.json`` for all prepared objects, keyed by object id."""
-    import json
-
     from . import atomic
+    from .formats import read_json
 
     table = {}
     for p in info_paths:
-        info = json.loads(Path(p).read_text())
+        info = read_json(p)
         table[info["id"]] = info
     atomic.write_json(out_path, table)
     return table

@@ -8,7 +8,7 @@ the marker report, the corrected pixels of every frame (before, after, and with 
 """
 from __future__ import annotations
 
-import json
+from .formats import read_json
 from pathlib import Path
 
 import cv2
@@ -26,7 +26,7 @@ from .sequences import SequenceWriter
 
 
 def _j(p):
-    return json.loads(Path(p).read_text())
+    return read_json(p)
 
 
 def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, gt_table, mesh_path, out_zarr,

@@ -161,7 +161,8 @@ class SequenceWriter:
         small = {"poses": poses, "valid": valid, "timestamps": times}
         for name, data in small.items():
             a = self.group.create_array(name, shape=data.shape, dtype=data.dtype, chunks=data.shape,
-                                        compressors=_compressor(), fill_value=0)
+                                        compressors=_compressor(), fill_value=0,
+                                        config={"write_empty_chunks": True})  # every chunk on disk: checkable
             a[...] = data
         attrs = {
             "format": FORMAT_NAME, "format_version": FORMAT_VERSION,
@@ -267,8 +268,13 @@ class Sequence:
             yield self.frame(i)
 
 
-def _count_shard_files(array_dir: Path) -> int:
-    return sum(len(files) for _, _, files in os.walk(array_dir / "c"))
+def chunk_file_counts(array_dir: Path, arr) -> tuple[int, int]:
+    """``(present, expected)`` chunk files of a zarr v3 array (one per shard when sharded): every
+    chunk is written (``write_empty_chunks``), so a missing file is a damaged store."""
+    grid = arr.shards or arr.chunks
+    want = int(np.prod([-(-n // c) for n, c in zip(arr.shape, grid)]))
+    have = sum(len(files) for _, _, files in os.walk(array_dir / "c"))
+    return have, want
 
 
 def open_sequence(path) -> Sequence:
@@ -317,10 +323,11 @@ def open_sequence(path) -> Sequence:
             raise SequenceFormatError(f"{path}: missing array {name!r}")
         if group[name].shape[0] != n:
             raise SequenceFormatError(f"{path}: array {name!r} has {group[name].shape[0]} frames, expected {n}")
-        want = -(-n // min(int(attrs["frames_per_shard"]), n))
-        have = _count_shard_files(path / name)
+    for name in list(REQUIRED_ARRAYS) + list(attrs.get("extra_arrays", [])):
+        have, want = chunk_file_counts(path / name, group[name])
         if have != want:
-            raise SequenceFormatError(f"{path}: array {name!r} is truncated: {have} of {want} shard files present")
+            raise SequenceFormatError(f"{path}: array {name!r} is truncated: {have} of {want} chunk files present "
+                                      f"under {path / name / 'c'}")
     seq = Sequence(path, group)
     if seq.valid.any() and not is_pose(seq.poses[seq.valid]):
         raise SequenceFormatError(f"{path}: a pose flagged valid is not a rigid transform")

@@ -32,6 +32,7 @@ from . import atomic
 from .camera import Intrinsics, object_crop_window
 from .geometry import apply_pose_change, inverse, look_at, make_pose
 from .render import Light
+from .sequences import chunk_file_counts
 
 FORMAT = "sixdof-pairs"
 FORMAT_VERSION = 2      # 2: mask_b, the object's pixels in image B (before occluders)
@@ -619,9 +620,10 @@ def _worker_shard(args):
         parts.append(make_pairs(w["renderer"], w["key"], w["width_m"], w["spec"], rng, n, w["backgrounds"], w["hands"]))
         sums[k] = channel_sums(parts[-1])
     lo = first_chunk * P
-    for name in parts[0]:
-        block = np.concatenate([p[name] for p in parts])
-        g[name][lo:lo + len(block)] = block
+    with zarr.config.set({"array.write_empty_chunks": True}):  # every shard on disk, all-zero ones too
+        for name in parts[0]:
+            block = np.concatenate([p[name] for p in parts])
+            g[name][lo:lo + len(block)] = block
     return sums
 
 
@@ -648,7 +650,7 @@ def synthesize(out_zarr, object_id: str, mesh_path, width_m: float, n_pairs: int
         for name, (dt, code) in _ARRAYS.items():
             shp = _shape(code, S)
             g.create_array(name, shape=(n_pairs,) + shp, chunks=(chunk_pairs,) + shp, shards=(chunk_pairs * shard_chunks,) + shp,
-                           dtype=dt, compressors=comp, fill_value=0)
+                           dtype=dt, compressors=comp, fill_value=0, config={"write_empty_chunks": True})
         jobs = [(str(tmp), k, min(shard_chunks, n_chunks - k), n_pairs) for k in range(0, n_chunks, shard_chunks)]
         init = (object_id, str(mesh_path), float(width_m), spec.to_dict(), str(backgrounds_path) if backgrounds_path else None, seed,
                 full_mesh)
@@ -695,6 +697,10 @@ def open_pairs(path):
         a = g[name]
         if a.shape != (n,) + _shape(code, S) or a.dtype != np.dtype(dt):
             raise ValueError(f"{path}: array {name!r} is {a.dtype}{a.shape}, expected {np.dtype(dt)}{(n,) + _shape(code, S)}")
+        have, want = chunk_file_counts(path / name, a)
+        if have != want:
+            raise ValueError(f"{path}: array {name!r} is truncated: {have} of {want} shard files present under "
+                             f"{path / name / 'c'}")
     return g
 
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .metrics import binned_medians, ground_truth_speed, jitter, tracking_errors
+from .metrics import binned_medians, ground_truth_speed, jitter, lost_frames, tracking_errors
 
 SPEED_EDGES_MM = np.linspace(0.0, 50.0, 5)
 SPEED_EDGES_DEG = np.linspace(0.0, 75.0, 5)
@@ -30,7 +30,7 @@ def frame_scores(result: dict, gt_poses, gt_valid, scenario: str, params: dict) 
     keys the tables group by (``kind`` for stability, ``occlusion_percent``, ``speed_mm``,
     ``speed_deg`` for interaction) and ``failures`` (the sequence's count, on every row)."""
     if scenario == "stability":
-        i, mm, deg = jitter(result["pose"])
+        i, mm, deg = jitter(result["pose"], lost=lost_frames(result["pose"], gt_valid))
         df = pd.DataFrame({"frame": i, "measure": "jitter", "mm": mm, "deg": deg, "kind": params["kind"]})
     else:
         i, mm, deg = tracking_errors(result["pose"], gt_poses, gt_valid, result["reset"])
@@ -243,7 +243,7 @@ def render_table3(df: pd.DataFrame, labels: dict | None = None, digits: int = 2,
         block = shown[["method"] + cols].astype(object)
         for c, note in notes.items():
             if c in block:
-                block[c] = [note if not (isinstance(v, str) or np.isfinite(v)) else v for v in block[c]]
+                block[c] = [note if not isinstance(v, str) and np.isnan(v) else v for v in block[c]]
         block = block.rename(columns={c: c[len(prefix):] for c in cols if c.startswith(prefix)})
         r = render_table(block, title, digits)
         if prefix == "interaction_" and speeds is not None and len(speeds):
@@ -257,10 +257,11 @@ def render_table3(df: pd.DataFrame, labels: dict | None = None, digits: int = 2,
 
 
 def render_table(df: pd.DataFrame, title: str, digits: int = 2) -> dict:
-    """``{"csv": ..., "md": ..., "tex": ...}`` texts of a table (NaN shown as '-')."""
+    """``{"csv": ..., "md": ..., "tex": ...}`` texts of a table (NaN shown as '-', +inf, a median
+    over frames more than half of which the tracker reported lost, as 'lost')."""
     def fmt(x):
         if isinstance(x, (float, np.floating)):
-            return "-" if not np.isfinite(x) else f"{x:.{digits}f}"
+            return f"{x:.{digits}f}" if np.isfinite(x) else ("lost" if x == np.inf else "-")
         return str(x)
 
     cols = list(df.columns)

@@ -27,7 +27,7 @@ import numpy as np
 
 from .camera import Intrinsics
 from .geometry import mm_to_m
-from .metrics import rotation_error_deg, rotation_error_rad, translation_error_m
+from .metrics import lost_frames, rotation_error_deg, rotation_error_rad, translation_error_m
 
 PROTOCOLS = ("no_reset", "reset", "failures")
 
@@ -567,12 +567,16 @@ def count_failures(pred, gt, gt_valid, reset, fail_t_m: float = 0.03, fail_r_deg
     """The failure flags of predictions made elsewhere (:func:`import_release_predictions`): a
     failure is declared on the frame that makes a run of lost frames (error over ``fail_t_m`` or
     ``fail_r_deg``, valid ground truth) longer than ``fail_frames``; a reset ends the run, as
-    in :func:`run_protocol`."""
+    in :func:`run_protocol`, and so does a failure (the protocol's reset frame follows it, even
+    where the file does not show it). A frame the tracker reported lost (a NaN pose,
+    :func:`sixdof.metrics.lost_frames`) is a lost frame."""
     pred, gt = np.asarray(pred, np.float64), np.asarray(gt, np.float64)
-    scored = np.asarray(gt_valid, bool) & np.isfinite(pred[:, 0, 0])
-    lost = np.zeros(len(pred), bool)
-    lost[scored] = (translation_error_m(pred[scored], gt[scored]) > fail_t_m) | \
-                   (rotation_error_deg(pred[scored], gt[scored]) > fail_r_deg)
+    known = np.isfinite(pred.reshape(len(pred), -1)).all(axis=1)
+    reported_lost = lost_frames(pred, gt_valid)
+    scored = np.asarray(gt_valid, bool) & (known | reported_lost)
+    lost = reported_lost.copy()
+    k = scored & known
+    lost[k] = (translation_error_m(pred[k], gt[k]) > fail_t_m) | (rotation_error_deg(pred[k], gt[k]) > fail_r_deg)
     failure = np.zeros(len(pred), bool)
     run = 0
     for i in range(len(pred)):  # the run length carries state: a short loop over booleans
@@ -584,12 +588,14 @@ def count_failures(pred, gt, gt_valid, reset, fail_t_m: float = 0.03, fail_r_deg
         run = run + 1 if lost[i] else 0
         if run == fail_frames + 1:
             failure[i] = True
+            run = -1  # the protocol resets the next frame: a tracker still lost fails again 8 frames on
     return failure
 
 
 def import_release_predictions(csv_path, seq, eval_cfg: dict) -> dict:
     """A :func:`run_protocol`-like result from a release ``prediction_pose.csv`` (row-major 4x4,
-    metres, OpenGL camera frame, one row per frame of the sequence ``seq``). The frames that
+    metres, OpenGL camera frame, one row per frame of the sequence ``seq``; a NaN row is a lost
+    frame, scored as such by :mod:`sixdof.metrics`). The frames that
     equal the ground truth to 1e-6 m and 1e-6 rad are the resets (the authors' evaluation drops
     them the same way); failures are counted by :func:`count_failures`; times are unknown (NaN)."""
     from .exchange import ExchangeFormatError, read_pose_csv
@@ -598,9 +604,11 @@ def import_release_predictions(csv_path, seq, eval_cfg: dict) -> dict:
     gl = read_pose_csv(csv_path)
     if len(gl) != len(seq):
         raise ExchangeFormatError(f"{csv_path}: {len(gl)} poses for a sequence of {len(seq)} frames ({seq.path})")
-    finite = np.isfinite(gl).all(axis=(1, 2))
-    if finite.any() and not is_pose(gl[finite], atol=1e-4):
-        raise ExchangeFormatError(f"{csv_path}: a row is not a rigid transform (row-major 4x4 expected)")
+    finite = np.isfinite(gl).all(axis=(1, 2))  # the others are lost frames (read_pose_csv)
+    for i in np.nonzero(finite)[0]:
+        if not is_pose(gl[i], atol=1e-4):
+            raise ExchangeFormatError(f"{csv_path}: pose of frame {i} (data row {i + 1}) is not a rigid transform "
+                                      f"(row-major 4x4, metres, expected)")
     pose = np.full_like(gl, np.nan)
     pose[finite] = opengl_to_opencv(gl[finite])
     ok = finite & seq.valid
@@ -663,13 +671,12 @@ def read_predictions(path):
 def run_track_job(entry: dict, obj: str, stores, out_paths, mesh_path, info_json, eval_cfg: dict,
                   model_dirs=(), seed: int = 0, threads: int = 1, log=None) -> list:
     """The ``track`` job: build the tracker of ``entry`` for ``obj`` and run it on its sequences."""
-    import json
-    from pathlib import Path
-
     import torch
 
+    from .formats import read_json
+
     torch.set_num_threads(threads)
-    width_m = json.loads(Path(info_json).read_text())["width_m"]
+    width_m = read_json(info_json)["width_m"]
     tracker = make_tracker(entry, obj, mesh_path, width_m, eval_cfg, model_dir=model_dirs[0] if model_dirs else None,
                            seed=seed, threads=threads)
     return track_sequences(tracker, stores, out_paths, eval_cfg, log=log)

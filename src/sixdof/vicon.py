@@ -31,10 +31,14 @@ from pathlib import Path
 import numpy as np
 
 from . import atomic
+from .formats import read_text
 from .geometry import m_to_mm, mm_to_m, pose_from_vicon_helical, vicon_helical_of
 
 SEGMENT_COLUMNS = ("RX", "RY", "RZ", "TX", "TY", "TZ")
 SEGMENT_UNITS = ("deg", "deg", "deg", "mm", "mm", "mm")
+MAX_RATE_HZ = 2000.0     # Vicon cameras capture at up to 2 kHz
+MAX_COORD_MM = 100000.0  # positions in the Vicon world, mm: within 100 m of its origin
+MAX_ANGLE_DEG = 360.0    # helical angle components, degrees
 
 
 class ViconFormatError(ValueError):
@@ -177,8 +181,8 @@ def _parse_block(path: Path, lines: list, start: int):
         rate = float(lines[start + 1][0])
     except (ValueError, IndexError):
         raise err(start + 1, "expected the capture rate (Hz)") from None
-    if not rate > 0:
-        raise err(start + 1, f"capture rate must be positive, got {rate}")
+    if not 0 < rate <= MAX_RATE_HZ:
+        raise err(start + 1, f"capture rate {rate} Hz, expected in (0, {MAX_RATE_HZ:g}] Hz")
     name_row, head, units = lines[start + 2], lines[start + 3], lines[start + 4]
     if head[:2] != ["Frame", "Sub Frame"]:
         raise err(start + 3, f"expected 'Frame,Sub Frame,...', got {','.join(head[:3])!r}")
@@ -201,9 +205,20 @@ def _parse_block(path: Path, lines: list, start: int):
             raise err(i, f"{len(row)} cells, expected {ncol + 2} (truncated or malformed row)")
         try:
             frames.append(int(row[0]))
-            rows.append([float(c) if c.strip() else np.nan for c in row[2:]])
         except ValueError:
-            raise err(i, "non-numeric cell") from None
+            raise err(i, f"frame number {row[0]!r} is not an integer") from None
+        vals = []
+        for col, c in enumerate(row[2:], start=3):
+            try:
+                v = float(c) if c.strip() else np.nan
+            except ValueError:
+                raise err(i, f"column {col}: non-numeric cell {c!r}") from None
+            bound = MAX_ANGLE_DEG if width == 6 and (col - 3) % 6 < 3 else MAX_COORD_MM
+            if c.strip() and not abs(v) <= bound:  # also catches inf and nan written as text
+                raise err(i, f"column {col}: {c!r} is not a finite value within +-{bound:g} "
+                             f"({'deg' if bound == MAX_ANGLE_DEG else 'mm'}; a gap is a blank cell)")
+            vals.append(v)
+        rows.append(vals)
         i += 1
     if not frames:
         raise err(start + 5, f"block {title!r} has no data rows")
@@ -219,12 +234,14 @@ def _parse_block(path: Path, lines: list, start: int):
 def read_vicon_csv(path, require_subjects=()) -> ViconLog:
     """Read and validate a Nexus-style export; ``require_subjects`` must all be present."""
     path = Path(path)
-    if not path.is_file():
-        raise ViconFormatError(f"{path}: Vicon CSV not found")
+    text = read_text(path, ViconFormatError, "Vicon CSV")
     try:
-        lines = list(csv.reader(io.StringIO(path.read_text(encoding="utf-8-sig"))))
-    except (UnicodeDecodeError, csv.Error) as exc:
+        lines = list(csv.reader(io.StringIO(text)))
+    except csv.Error as exc:
         raise ViconFormatError(f"{path}: not a readable CSV ({exc})") from None
+    if text and not text.endswith("\n") and lines and any(c.strip() for c in lines[-1]):
+        raise ViconFormatError(f"{path}, line {len(lines)}: the file is truncated inside this row (no final newline): "
+                               f"the last value may be cut short")
     log, i = None, 0
     while i < len(lines):
         if not lines[i] or not any(c.strip() for c in lines[i]):

@@ -11,7 +11,7 @@ properties:
   objects_sheet:
     type: string
     default: data/objects.tsv
-    description: Path of the objects sheet (TSV, schemas/objects.schema.yaml).
+    description: Path of the objects sheet (TSV, src/sixdof/schemas/objects.schema.yaml).
   objects:
     type: object
     additionalProperties: false

@@ -14,6 +14,15 @@ report: "docs/report/workflow.rst"
 include: "rules/common.smk"
 
 
+# the headless OpenGL platform (EGL, else OSMesa), probed once for the jobs this run starts: they
+# inherit PYOPENGL_PLATFORM. Dry runs, --lint and --report never probe; a job started elsewhere (a
+# cluster node) probes for itself when it first renders (sixdof.render.get_renderer).
+onstart:
+    from sixdof.render import select_platform
+
+    select_platform()
+
+
 # cheap jobs run where Snakemake runs, not through a cluster's queue; the stage targets have no job
 localrules:
     all,

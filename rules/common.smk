@@ -6,10 +6,9 @@ from snakemake.utils import validate
 from sixdof.formats import SCHEMA_DIR
 from sixdof.objects import read_objects_sheet, select_objects
 from sixdof.hashing import config_hash, derive_seed
-from sixdof.render import select_platform
-
-# probe the headless OpenGL platform once; jobs inherit PYOPENGL_PLATFORM
-select_platform()
+from sixdof.plan import (DATASET_PATTERN, MODEL_PATTERN, dataset_name, dataset_spec, datasets_of, model_dir,
+                         model_plan, parse_dataset_name, release_sequences, session_names, tracker_plan,
+                         tracker_settings, trained_models)
 
 
 validate(config, str(SCHEMA_DIR / "config.schema.yaml"))
@@ -49,7 +48,6 @@ def object_seed(name):
 from pathlib import Path
 
 from sixdof.scenarios import SEQUENCE_PATTERN, sequence_names
-from sixdof.simulate import session_names
 
 SEQUENCES = sequence_names(config["capture"]["scenarios"])
 SESSIONS = session_names(BENCHMARK_OBJECTS, SEQUENCES, config["capture"]["pivot_corners"])
@@ -91,15 +89,11 @@ def object_calibration_inputs(wildcards):
 
 
 # sequences of a downloaded release of the authors' dataset, to import (exchange.release_dir)
-from sixdof.exchange import release_sequences
-
 RELEASE_SEQUENCES = (release_sequences(config["exchange"]["release_dir"], SEQUENCE_PATTERN)
                      if config["exchange"]["release_dir"] else [])
 
 
 # ------------------------------------------------------------------ training pairs and models
-from sixdof.training import (dataset_name, dataset_spec, datasets_of, model_dir, model_plan, parse_dataset_name,
-                             trained_models)
 
 MODEL_PLAN = model_plan(config["models"], config["synth"], config["train"], BENCHMARK_OBJECTS, OTHER_OBJECTS)
 # the train section as one training job depends on it: where a model starts and its learning rate
@@ -112,8 +106,8 @@ GAP_DATASETS = [dataset_name(o, config["synth"]["sampler"], config["synth"]["dt_
 
 
 wildcard_constraints:
-    dataset=r"[a-z][a-z0-9_]{0,63}-(paper|release|uniform2017)-dt[0-9]+-dr[0-9]+",
-    model=r"[a-z][a-z0-9_]{0,127}",
+    dataset=DATASET_PATTERN,
+    model=MODEL_PATTERN,
 
 
 def synth_background_source(wildcards):
@@ -148,8 +142,6 @@ def model_init(wildcards):
 
 
 # ------------------------------------------------------------------------------ evaluation
-from sixdof.tracking import tracker_plan, tracker_settings
-
 TRACKERS = tracker_plan(config["evaluate"], MODEL_PLAN, BENCHMARK_OBJECTS)
 RUN_TRACKERS = [t for t, e in TRACKERS.items() if e["kind"] != "external"]
 EXTERNAL_TRACKERS = [t for t, e in TRACKERS.items() if e["kind"] == "external"]

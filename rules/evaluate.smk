@@ -1,5 +1,5 @@
 # Stage "evaluate": every tracker on every sequence under the paper's protocols, the per-frame
-# scores, Tables 2 and 3, the plots. Trackers: sixdof.tracking.tracker_plan (docs/tracking.md).
+# scores, Tables 2 and 3, the plots. Trackers: sixdof.plan.tracker_plan (docs/tracking.md).
 
 
 rule track:

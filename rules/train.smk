@@ -1,4 +1,4 @@
-# Stage "train": one job per model of the plan (sixdof.training.model_plan).
+# Stage "train": one job per model of the plan (sixdof.plan.model_plan).
 
 
 rule train_model:

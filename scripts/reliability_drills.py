@@ -10,7 +10,7 @@ the workflow under --work:
    drawn from --seed), each time resumed with ``--unlock`` then ``--rerun-incomplete``; its
    final tables must equal the reference's.
 4. ``stage_kills``: a fresh run killed with SIGKILL while a job of each of --kill-in (default
-   ``train_model`` and ``track``) is running, a second after it started, then resumed the same way;
+   ``train_model`` and ``track``) has run for 3 s, then resumed the same way;
    its final tables must equal the reference's.
 5. ``disk_full``: the DAG run up to one sequence's ground truth, then its ``package_sequence`` job
    run with ``results/sequences`` on a tmpfs of --disk-kb KiB that the store cannot fit in (needs
@@ -42,6 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = str(ROOT / ".venv/bin/snakemake")
 COPY = ("Snakefile", "rules", "workflow_scripts", "config", "config.yaml", "envs", "docs", "profiles")
 TABLES = ("table3.csv", "table3.md", "table2.csv", "table2.md")
+DRILLS = ("same_seed", "killed", "stage_kills", "disk_full")
 
 
 def workflow_copy(dst: Path) -> Path:
@@ -108,7 +109,7 @@ def killed_run(cwd: Path, configs, kills: int, rng) -> list:
     return events
 
 
-def stage_kills(cwd: Path, configs, rules, delay_s: float = 1.0) -> list:
+def stage_kills(cwd: Path, configs, rules, delay_s: float = 3.0) -> list:
     """Kill the whole run while a job of each rule in ``rules`` runs (``delay_s`` after it
     started), unlock, go on; then finish the run."""
     events = []
@@ -213,33 +214,47 @@ def main():
     ap.add_argument("--work", default="/tmp/sixdof-drills")
     ap.add_argument("--out", default="results/drills.json")
     ap.add_argument("--kill-in", nargs="+", default=["train_model", "track"])
+    ap.add_argument("--drills", nargs="+", default=list(DRILLS), choices=DRILLS,
+                    help="the drills to run after the reference run (default: all)")
+    ap.add_argument("--reuse-reference", action="store_true",
+                    help="keep a finished reference run found under --work instead of running it again")
     ap.add_argument("--disk-kb", type=int, default=512)
     a = ap.parse_args()
     work = Path(a.work)
-    report = {"config": a.config}
-    ref = workflow_copy(work / "reference")
-    report["reference_s"] = run(ref, a.config)
-    again = workflow_copy(work / "same_seed")
-    report["same_seed_s"] = run(again, a.config)
-    report["same_seed_tables_identical"] = same_tables(ref, again)
-    report["same_seed_predictions"] = compare_predictions(ref, again)
-    killed = workflow_copy(work / "killed")
-    t0 = time.time()
-    report["kills"] = killed_run(killed, a.config, a.kills, np.random.default_rng(a.seed))
-    report["killed_total_s"] = time.time() - t0
-    report["killed_tables_identical"] = same_tables(ref, killed)
-    report["killed_predictions"] = compare_predictions(ref, killed)
-    left = subprocess.run([SNAKEMAKE, "-n", "--configfile", *a.config], cwd=killed, capture_output=True, text=True)
-    report["killed_nothing_left"] = "Nothing to be done" in left.stdout + left.stderr
-    staged = workflow_copy(work / "stage_kills")
-    report["stage_kills"] = stage_kills(staged, a.config, a.kill_in)
-    report["stage_kills_tables_identical"] = same_tables(ref, staged)
-    report["stage_kills_predictions"] = compare_predictions(ref, staged)
-    report["disk_full"] = disk_full(workflow_copy(work / "disk_full"), a.config, ref, a.disk_kb)
-    ok = (all(report["same_seed_tables_identical"].values()) and all(report["killed_tables_identical"].values())
-          and report["killed_nothing_left"] and sum(e["killed"] for e in report["kills"]) >= min(a.kills, 5)
-          and all(e["killed"] for e in report["stage_kills"]) and all(report["stage_kills_tables_identical"].values())
-          and report["disk_full"].get("passed", False))
+    report = {"config": a.config, "drills": a.drills}
+    ref = work / "reference"
+    if not (a.reuse_reference and all((ref / "results/tables" / t).is_file() for t in TABLES)):
+        workflow_copy(ref)
+        report["reference_s"] = run(ref, a.config)
+    ok = True
+    if "same_seed" in a.drills:
+        again = workflow_copy(work / "same_seed")
+        report["same_seed_s"] = run(again, a.config)
+        report["same_seed_tables_identical"] = same_tables(ref, again)
+        report["same_seed_predictions"] = compare_predictions(ref, again)
+        ok &= all(report["same_seed_tables_identical"].values())
+    if "killed" in a.drills:
+        killed = workflow_copy(work / "killed")
+        t0 = time.time()
+        report["kills"] = killed_run(killed, a.config, a.kills, np.random.default_rng(a.seed))
+        report["killed_total_s"] = time.time() - t0
+        report["killed_tables_identical"] = same_tables(ref, killed)
+        report["killed_predictions"] = compare_predictions(ref, killed)
+        left = subprocess.run([SNAKEMAKE, "-n", "--configfile", *a.config], cwd=killed, capture_output=True, text=True)
+        report["killed_nothing_left"] = "Nothing to be done" in left.stdout + left.stderr
+        ok &= (all(report["killed_tables_identical"].values()) and report["killed_nothing_left"]
+               and sum(e["killed"] for e in report["kills"]) >= min(a.kills, 5))
+    if "stage_kills" in a.drills:
+        staged = workflow_copy(work / "stage_kills")
+        t0 = time.time()
+        report["stage_kills"] = stage_kills(staged, a.config, a.kill_in)
+        report["stage_kills_total_s"] = time.time() - t0
+        report["stage_kills_tables_identical"] = same_tables(ref, staged)
+        report["stage_kills_predictions"] = compare_predictions(ref, staged)
+        ok &= all(e["killed"] for e in report["stage_kills"]) and all(report["stage_kills_tables_identical"].values())
+    if "disk_full" in a.drills:
+        report["disk_full"] = disk_full(workflow_copy(work / "disk_full"), a.config, ref, a.disk_kb)
+        ok &= report["disk_full"].get("passed", False)
     report["passed"] = bool(ok)
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(report, indent=2) + "\n")

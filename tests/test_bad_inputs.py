@@ -598,3 +598,15 @@ def test_a_few_cases_through_the_real_dag(raw, tmp_path):
     (wd / "bad.yaml").write_text(yaml.safe_dump(cfg))
     proc = run_snakemake(["-n", "--configfile", "bad.yaml"], cwd=wd, check=False)
     assert proc.returncode != 0 and "reset_every" in proc.stdout + proc.stderr
+
+
+def test_a_depth_camera_mounted_upside_down_is_accepted(raw, tmp_path):
+    """Valid real-world values near the bounds are not rejected: a depth camera rolled 180 degrees
+    (rotation entries of -1) with a 5 cm baseline, a 100 ns tick (the Windows SDK's)."""
+    d = tmp_path / S
+    shutil.copytree(raw / S, d)
+    T = np.diag([-1.0, -1.0, 1.0, 1.0])
+    T[:3, 3] = [0.05, 0.0, 0.0]
+    json_edit(lambda c: c.update(T_depth_to_color=T.tolist(), timestamp_tick_s=1e-7))(d / KC)
+    c = kinect.read_calibration(d / KC)
+    assert np.allclose(c.T_depth_to_color, T) and c.tick_s == 1e-7

@@ -6,8 +6,8 @@ import pytest
 from sixdof.exchange import ExchangeFormatError, write_pose_csv
 from sixdof.geometry import opencv_to_opengl
 from sixdof.tables import check_sanity, table2, table3
-from sixdof.tracking import (StaticTracker, count_failures, import_release_predictions, run_protocol, tracker_plan)
-from sixdof.training import model_plan
+from sixdof.plan import model_plan, tracker_plan
+from sixdof.tracking import StaticTracker, count_failures, import_release_predictions, run_protocol
 from test_tables import run_all
 from test_tracking import frames, moving_gt
 
@@ -108,7 +108,7 @@ def test_sanity_check_catches_a_broken_score():
 
 
 def test_a_tracker_depends_only_on_its_own_settings():
-    from sixdof.tracking import tracker_settings
+    from sixdof.plan import tracker_settings
 
     cfg = {**EVAL, "reset_every": 15, "iterations": 3, "device": "auto", "icp": {"enabled": True, "n_iter": 10},
            "tan2015": {"enabled": True, "n_trees": 40}}

@@ -8,7 +8,7 @@ import pytest
 
 from conftest import simulator_config
 from sixdof import geometry as g
-from sixdof import kinect, meshes, simulate, vicon
+from sixdof import kinect, meshes, plan, simulate, vicon
 from sixdof.camera import Intrinsics
 
 CFG = simulator_config((320, 180), pivot_s=2.0)
@@ -194,14 +194,14 @@ def test_only_reports_read_the_truth():
 
 
 def test_session_names():
-    names = simulate.session_names(["lego"], ["stability_near_1", "interaction_hard"])
+    names = plan.session_names(["lego"], ["stability_near_1", "interaction_hard"])
     assert names == ["calib_pivot_0", "calib_pivot_1", "calib_pivot_2", "calib_pivot_3", "calib_checkerboard",
                      "calib_depth_target", "calib_background", "lego-objcal", "lego-stability_near_1",
                      "lego-interaction_hard"]
-    assert simulate.parse_session("calib_background") == {"kind": "background"}
-    assert simulate.parse_session("lego-occlusion_h_45")["params"]["occlusion_percent"] == 45
+    assert plan.parse_session("calib_background") == {"kind": "background"}
+    assert plan.parse_session("lego-occlusion_h_45")["params"]["occlusion_percent"] == 45
     with pytest.raises(ValueError):
-        simulate.parse_session("lego-occlusion_h_50")
+        plan.parse_session("lego-occlusion_h_50")
 
 
 # ------------------------------------------------------------- scene, hand motion, sensor effects
@@ -286,7 +286,7 @@ def test_hand_motions_reach_their_peak_speeds(motion, data_dir):
     """The oscillations are scaled to the speeds of ``INTERACTION_MOTIONS``, checked here by
     finite differences of the posed object (an independent path from the scaling)."""
     mesh = meshes.load_mesh(data_dir / "objects/lego/model.ply")
-    spec = simulate.parse_session(f"lego-interaction_{motion}")
+    spec = plan.parse_session(f"lego-interaction_{motion}")
     rig = simulate.make_rig(3, (320, 180))
     body = simulate.make_object_body("lego", mesh, 3)
     m = simulate.SessionMotion(spec, rig, body, np.random.default_rng(4), {"interaction": 1.5})

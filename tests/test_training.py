@@ -7,8 +7,8 @@ import torch
 from safetensors.torch import load_file
 
 from sixdof.synth import PairSpec, synthesize
-from sixdof.training import (OUTPUTS, PairData, _evaluate, dataset_name, learning_rate, load_model, model_plan,
-                             output_correlations, parse_dataset_name, train_model)
+from sixdof.plan import dataset_name, model_plan, parse_dataset_name
+from sixdof.training import OUTPUTS, PairData, _evaluate, learning_rate, load_model, output_correlations, train_model
 
 NET = {"architecture": "garon2018", "width": 0.125}
 
@@ -127,7 +127,7 @@ MODELS = {"specific": True, "multi": True, "generic": True, "loo": True,
 
 
 def test_a_pretrained_plan_fine_tunes_and_uses_the_generic_model():
-    from sixdof.training import datasets_of, model_dir, trained_models
+    from sixdof.plan import datasets_of, model_dir, trained_models
 
     synth = {"sampler": "paper", "dt_mm": 30, "dr_deg": 20}
     train_cfg = {"architecture": "garon2018", "width": 0.25, "lr": 1e-3, "finetune_lr": 3e-4, "init": "pretrained",

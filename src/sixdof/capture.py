@@ -27,27 +27,12 @@ from .geometry import inverse, m_to_mm, make_pose, mm_to_m, pose_from_euler, tra
 log = logging.getLogger("sixdof.capture")
 
 
-def _folder_kind(name: str):
-    """``(kind, object, sequence)`` that a session folder's name implies (docs/raw_formats.md)."""
-    import re
-
-    fixed = {"calib_checkerboard": "checkerboard", "calib_depth_target": "depth_target", "calib_background": "background"}
-    if name in fixed:
-        return fixed[name], None, None
-    if re.fullmatch(r"calib_pivot_[0-9]+", name):
-        return "pivot", None, None
-    obj, _, rest = name.partition("-")
-    if not rest:
-        return None, None, None
-    return ("objcal", obj, None) if rest == "objcal" else ("sequence", obj, rest)
-
-
 def session_info(session_dir) -> dict:
     """``session.json`` of a session folder, checked against ``schemas/session.schema.yaml`` and
     against its folder: the folder's name fixes the session, its kind, its object and its
     sequence (a description that disagrees is rejected, never trusted over the folder); a
     sequence's scenario and params must be those of its name (:func:`sixdof.scenarios.parse_sequence`)."""
-    from .scenarios import parse_sequence
+    from .plan import parse_session
 
     session_dir = Path(session_dir)
     p = session_dir / "session.json"
@@ -55,27 +40,26 @@ def session_info(session_dir) -> dict:
     name = session_dir.name
     if info["session"] != name:
         raise CalibrationError(f"{p}: key 'session': {info['session']!r} does not match the folder name {name!r}")
-    kind, obj, seq = _folder_kind(name)
-    if kind is None:
-        raise CalibrationError(f"{p}: folder name {name!r} is not a session name (calib_pivot_<k>, calib_checkerboard, "
-                               f"calib_depth_target, calib_background, <object>-objcal or <object>-<sequence>)")
+    try:
+        spec = parse_session(name)
+    except ValueError as exc:
+        raise CalibrationError(f"{p}: the folder name is not a session name (calib_pivot_<k>, calib_checkerboard, "
+                               f"calib_depth_target, calib_background, <object>-objcal, <object>-<sequence>): {exc}") from None
+    kind = spec["kind"]
     if info["kind"] != kind:
         raise CalibrationError(f"{p}: key 'kind': {info['kind']!r}, but the folder name {name!r} is a {kind!r} session")
-    if obj is not None and info.get("object") != obj:
+    if "object" in spec and info.get("object") != spec["object"]:
         raise CalibrationError(f"{p}: key 'object': {info.get('object')!r} does not match the folder name {name!r}")
-    if seq is not None:
+    if kind == "sequence":
+        seq = spec["sequence"]
         if info.get("sequence") != seq:
             raise CalibrationError(f"{p}: key 'sequence': {info.get('sequence')!r} does not match the folder name "
                                    f"{name!r} (expected {seq!r})")
-        try:
-            parsed = parse_sequence(seq)
-        except ValueError as exc:
-            raise CalibrationError(f"{p}: key 'sequence': {exc}") from None
-        if info.get("scenario", parsed["scenario"]) != parsed["scenario"]:
-            raise CalibrationError(f"{p}: key 'scenario': {info['scenario']!r}, but {seq!r} is a {parsed['scenario']!r} sequence")
+        if info.get("scenario", spec["scenario"]) != spec["scenario"]:
+            raise CalibrationError(f"{p}: key 'scenario': {info['scenario']!r}, but {seq!r} is a {spec['scenario']!r} sequence")
         for k, v in (info.get("params") or {}).items():
-            if k in parsed["params"] and parsed["params"][k] != v:
-                raise CalibrationError(f"{p}: key 'params.{k}': {v!r}, but the sequence {seq!r} has {parsed['params'][k]!r}")
+            if k in spec["params"] and spec["params"][k] != v:
+                raise CalibrationError(f"{p}: key 'params.{k}': {v!r}, but the sequence {seq!r} has {spec['params'][k]!r}")
     if kind == "pivot":
         nc, nr = info["board"]["inner_corners"]
         if info["corner_index"] >= nc * nr:

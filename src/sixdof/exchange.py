@@ -139,19 +139,6 @@ def export_release_dataset(stores, meshes_by_object: dict, out_root) -> Path:
     return out_root
 
 
-def release_sequences(release_dir, pattern: str) -> list[tuple[str, str]]:
-    """``(object, sequence)`` of every ``{object}_{sequence}`` folder of a release whose sequence
-    name matches ``pattern`` (the paper's names)."""
-    import re
-
-    out = []
-    for d in sorted(Path(release_dir).iterdir()) if Path(release_dir).is_dir() else []:
-        m = re.fullmatch(rf"([a-z][a-z0-9_]*?)_({pattern})", d.name)
-        if d.is_dir() and m:
-            out.append((m.group(1), m.group(2)))
-    return out
-
-
 def _release_frame_count(seq_dir: Path) -> int:
     """Number of frames of a release folder: ``0.png .. {n-1}.png`` and ``0d.png .. {n-1}d.png``,
     both complete (a gap or a count mismatch names the first missing file)."""

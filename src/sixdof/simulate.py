@@ -35,7 +35,7 @@ from .geometry import (compose, fit_rigid, inverse, look_at, m_to_mm, make_pose,
                        transform_points)
 from .hashing import derive_seed
 from .images import colourise_depth, write_png
-from .scenarios import parse_sequence
+from .plan import parse_session
 
 from .kinect import COLOR_FULL, DEPTH  # the Kinect V2's nominal intrinsics
 
@@ -70,27 +70,6 @@ BOARD = {"cols": 9, "rows": 6, "square_m": 0.03, "margin_m": 0.03}
 PROBE_LENGTH_M = 0.15          # tip to marker centre
 PROBE_MARKER_DIAMETER_M = 0.01
 
-
-
-def session_names(objects, sequences, n_pivot: int = 4) -> list[str]:
-    names = [f"calib_pivot_{k}" for k in range(n_pivot)] + ["calib_checkerboard", "calib_depth_target",
-                                                             "calib_background"]
-    for o in objects:
-        names += [f"{o}-objcal"] + [f"{o}-{s}" for s in sequences]
-    return names
-
-
-def parse_session(name: str) -> dict:
-    if name.startswith("calib_pivot_"):
-        return {"kind": "pivot", "corner": int(name.rsplit("_", 1)[1])}
-    if name in ("calib_checkerboard", "calib_depth_target", "calib_background"):
-        return {"kind": name[len("calib_"):]}
-    obj, _, seq = name.partition("-")
-    if not obj or not seq:
-        raise ValueError(f"{name!r} is not a session name")
-    if seq == "objcal":
-        return {"kind": "objcal", "object": obj}
-    return {"kind": "sequence", "object": obj, "sequence": seq, **parse_sequence(seq)}
 
 
 # ---------------------------------------------------------------------------------------- rig

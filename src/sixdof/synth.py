@@ -31,7 +31,7 @@ from scipy.spatial.transform import Rotation
 from . import atomic
 from .camera import Intrinsics, object_crop_window
 from .geometry import apply_pose_change, inverse, look_at, make_pose
-from .render import Light
+from .render import Light, select_platform
 from .sequences import chunk_file_counts
 
 FORMAT = "sixdof-pairs"
@@ -656,7 +656,9 @@ def synthesize(out_zarr, object_id: str, mesh_path, width_m: float, n_pairs: int
                 full_mesh)
         sums = {}
         # workers are always separate processes (even one): each holds its own renderer, set up
-        # for small crops, whatever the calling process has already drawn
+        # for small crops, whatever the calling process has already drawn; they inherit the
+        # OpenGL platform chosen here (one probe, not one per worker)
+        select_platform()
         pool = mp.get_context("spawn").Pool(max(1, processes), initializer=_worker_init, initargs=init)
         results = pool.imap_unordered(_worker_shard, jobs)
         try:

@@ -430,87 +430,10 @@ class RandomForestTracker(Tracker):
         return pose.copy()
 
 
-# ------------------------------------------------------------------------ the evaluation plan
-TABLE3_LABELS = {
-    "specific": "Ours specific", "multi": "Ours multi-object", "generic": "Ours generic (others only)",
-    "loo": "Ours generic (leave-one-out)", "garon2017": "Garon and Lalonde 2017", "tan2015": "Tan et al. 2015",
-    "icp": "ICP (point-to-plane)", "static": "Static (sanity)", "ground_truth": "Ground truth (sanity)",
-}
-
-
-def tracker_plan(eval_cfg: dict, model_plan: dict, benchmark: list) -> dict:
-    """Every tracker of the evaluation: name -> ``{"kind", "table", "label", "models", "objects"}``.
-
-    Deep trackers come from the model plan (:func:`sixdof.training.model_plan`), one tracker per
-    role, each object tracked by the model meant for it: ``specific`` (``specific_<o>``),
-    ``multi``, ``generic`` (never saw a benchmark object), ``loo`` (``loo_<o>``, never saw o),
-    ``garon2017`` (``garon2017_<o>``) and the Table 2 trackers ``sweep_dt<mm>_dr<deg>``.
-    ``kind`` is ``deep``, ``tan2015``, ``icp``, ``static``, ``ground_truth``, ``custom`` (a
-    user's class, ``evaluate.custom``) or ``external`` (a folder of release-format predictions,
-    ``evaluate.external``); ``table`` is ``table3``, ``table2`` (with ``setting`` = [Dt mm, Dr
-    deg]) or ``sanity``."""
-    from .training import parse_dataset_name
-
-    plan: dict = {}
-
-    def entry(name, kind, table, objects, models=None, label=None, **extra):
-        plan[name] = {"name": name, "kind": kind, "table": table, "label": label or TABLE3_LABELS.get(name, name),
-                      "objects": list(objects), "models": dict(models or {}), **extra}
-
-    by_role: dict = {}
-    for model, m in model_plan.items():
-        role = m["role"]
-        if role in ("specific", "garon2017"):
-            by_role.setdefault(role, {})[m["objects"][0]] = model
-        elif role in ("multi", "generic"):
-            by_role.setdefault(role, {}).update({o: model for o in benchmark})
-        elif role == "loo":
-            (left_out,) = [o for o in benchmark if o not in m["objects"]]
-            by_role.setdefault("loo", {})[left_out] = model
-        elif role == "sweep":
-            suffix = "_" + m["objects"][0]  # object ids may hold underscores: strip the whole id
-            name = model[: -len(suffix)] if model.endswith(suffix) else model
-            by_role.setdefault(name, {})[m["objects"][0]] = model
-    for role in ("specific", "multi", "generic", "loo", "garon2017"):
-        if role in by_role:
-            entry(role, "deep", "table3", [o for o in benchmark if o in by_role[role]], by_role[role])
-    if eval_cfg["tan2015"]["enabled"]:
-        entry("tan2015", "tan2015", "table3", benchmark)
-    if eval_cfg["icp"]["enabled"]:
-        entry("icp", "icp", "table3", benchmark)
-    for name, models in sorted(by_role.items()):
-        if name.startswith("sweep_"):
-            d = parse_dataset_name(model_plan[next(iter(models.values()))]["datasets"][0])
-            entry(name, "deep", "table2", sorted(models), models, label=name, setting=[d["dt_mm"], d["dr_deg"]])
-    for name, spec in eval_cfg["custom"].items():
-        entry(name, "custom", "table3", benchmark, label=spec.get("label", name), cls=spec["class"],
-              kwargs=dict(spec.get("kwargs", {})))
-    for name, folder in eval_cfg["external"].items():
-        entry(name, "external", "table3", benchmark, folder=str(folder))
-    if eval_cfg["sanity"]:
-        entry("static", "static", "sanity", benchmark)
-        entry("ground_truth", "ground_truth", "sanity", benchmark)
-    clash = sorted(set(eval_cfg["custom"]) & set(eval_cfg["external"]))
-    if clash:
-        raise ValueError(f"evaluate: {clash} named both as a custom and as an external tracker")
-    return plan
-
-
-def tracker_settings(entry: dict, eval_cfg: dict) -> dict:
-    """The part of the ``evaluate`` config one tracker's jobs depend on (their Snakemake params:
-    adding a tracker or changing another's settings must not rerun this one): the protocol
-    settings, plus the iterations and device of a deep tracker or the section of its kind."""
-    out = {"reset_every": eval_cfg["reset_every"], "failure": dict(eval_cfg["failure"])}
-    if entry["kind"] == "deep":
-        out.update(iterations=eval_cfg["iterations"], device=eval_cfg["device"])
-    elif entry["kind"] in ("icp", "tan2015"):
-        out[entry["kind"]] = dict(eval_cfg[entry["kind"]])
-    return out
-
-
+# ------------------------------------------------------------------- building a tracker
 def make_tracker(entry: dict, obj: str, mesh_path, width_m: float, eval_cfg: dict, model_dir=None,
                  seed: int = 0, threads: int = 1) -> Tracker:
-    """The tracker of one :func:`tracker_plan` entry for object ``obj``."""
+    """The tracker of one :func:`sixdof.plan.tracker_plan` entry for object ``obj``."""
     kind = entry["kind"]
     if kind == "deep":
         from .training import select_device

@@ -284,6 +284,7 @@ def planned_training_config(config: dict, model: str) -> dict:
     provenance against the config that makes it."""
     from .hashing import derive_seed
     from .objects import read_objects_sheet, select_objects
+    from .plan import dataset_spec, model_plan, parse_dataset_name
 
     sheet = read_objects_sheet(config["objects_sheet"])
     bench = select_objects(sheet, "benchmark", config["objects"]["benchmark"])
@@ -449,88 +450,7 @@ def plot_curve(history, out_png, title: str = "") -> None:
     plt.close(fig)
 
 
-# -------------------------------------------------------------------------------- the plan
-def dataset_name(object_id: str, sampler: str, dt_mm: int, dr_deg: int) -> str:
-    """``<object>-<sampler>-dt<mm>-dr<deg>``: one pair store per object and sampling setting."""
-    return f"{object_id}-{sampler}-dt{int(dt_mm)}-dr{int(dr_deg)}"
-
-
-def parse_dataset_name(name: str) -> dict:
-    try:
-        obj, sampler, dt, dr = name.split("-")
-        return {"object": obj, "sampler": sampler, "dt_mm": int(dt[2:]), "dr_deg": int(dr[2:])}
-    except ValueError:
-        raise ValueError(f"{name!r} is not a dataset name <object>-<sampler>-dt<mm>-dr<deg>") from None
-
-
-def dataset_spec(name: str, synth_cfg: dict) -> dict:
-    """The :class:`sixdof.synth.PairSpec` fields of one pair store: its name fixes the sampler,
-    Dt (mm in the name, metres here) and Dr; the ``synth`` config section the rest."""
-    from .geometry import mm_to_m
-
-    d, s = parse_dataset_name(name), synth_cfg
-    return {"crop_px": s["crop_px"], "dt_m": mm_to_m(d["dt_mm"]), "dr_deg": float(d["dr_deg"]), "sampler": d["sampler"],
-            "margin": s["margin"], "radius_m": list(s["radius_m"]), "augment": dict(s["augment"])}
-
-
-def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: list, others: list) -> dict:
-    """Every model to train: name -> ``{"datasets": [...], "network": {...}, "lr": ..., "role": ...}``.
-
-    - ``specific_<o>``: object o alone (the paper's object-specific networks);
-    - ``multi``: the benchmark objects and the others; ``generic``: the others only;
-    - ``loo_<o>``: every object except o (leave-one-out generic);
-    - ``sweep_dt<mm>_dr<deg>_<o>``: Table 2, Dt and Dr varied one at a time, the other at its
-      lowest value;
-    - ``garon2017_<o>``: the 2017 network and sampler.
-    Models share per-object stores, so adding an object reruns only the models that see it.
-
-    With ``train.init: pretrained``, ``specific``, ``multi`` and ``loo`` models carry
-    ``init`` = ``train.pretrained`` (they are fine-tuned from it), and ``generic`` carries
-    ``use`` = ``train.pretrained``: it is not trained by this run (:func:`model_dir`)."""
-    s = synth_cfg
-    base = (s["sampler"], s["dt_mm"], s["dr_deg"])
-    net = {"architecture": train_cfg["architecture"], "width": train_cfg["width"]}
-    plan = {}
-
-    pretrained = train_cfg.get("pretrained") if train_cfg.get("init", "scratch") == "pretrained" else None
-
-    def add(name, objects, setting=base, network=net, lr=train_cfg["lr"], role=""):
-        plan[name] = {"datasets": [dataset_name(o, *setting) for o in objects], "network": dict(network), "lr": lr,
-                      "role": role, "objects": list(objects)}
-        if pretrained and role in ("specific", "multi", "loo"):
-            plan[name].update(init=pretrained, lr=train_cfg["finetune_lr"])
-        if pretrained and role == "generic":
-            plan[name]["use"] = pretrained
-
-    if models_cfg["specific"]:
-        for o in benchmark:
-            add(f"specific_{o}", [o], role="specific")
-    if models_cfg["multi"]:
-        add("multi", benchmark + others, role="multi")
-    if models_cfg["generic"] and others:
-        add("generic", others, role="generic")
-    if models_cfg["loo"]:
-        for o in benchmark:
-            add(f"loo_{o}", [x for x in benchmark + others if x != o], role="loo")
-    sw = models_cfg.get("sweep") or {}
-    sweep_objects = benchmark if sw.get("objects") == "benchmark" else list(sw.get("objects") or [])
-    unknown = sorted(set(sweep_objects) - set(benchmark + others))
-    if unknown:
-        raise ValueError(f"models.sweep.objects: {unknown} are not selected objects of this config")
-    if sweep_objects:
-        dts, drs = sorted(sw["dt_mm"]), sorted(sw["dr_deg"])
-        settings = sorted({(dt, drs[0]) for dt in dts} | {(dts[0], dr) for dr in drs})
-        for o in sweep_objects:
-            for dt, dr in settings:
-                add(f"sweep_dt{dt}_dr{dr}_{o}", [o], (s["sampler"], dt, dr), role="sweep")
-    g17 = models_cfg.get("garon2017") or {}
-    if g17.get("enabled", True):
-        for o in benchmark:
-            add(f"garon2017_{o}", [o], (g17["sampler"], g17["dt_mm"], g17["dr_deg"]),
-                {"architecture": "garon2017", "width": g17["width"]}, g17["lr"], role="garon2017")
-    return plan
-
-
+# ---------------------------------------------------------------------- the pretrained model
 PROVENANCE = "provenance.json"
 
 
@@ -571,17 +491,3 @@ def export_pretrained(model_dir_in, out_dir, config_files: list, repo_dir=".") -
     return prov
 
 
-def model_dir(plan: dict, name: str) -> str:
-    """Where model ``name`` of the plan lives: ``results/models/<name>``, or the folder it is used
-    from when this run does not train it (``use``)."""
-    return plan[name].get("use") or f"results/models/{name}"
-
-
-def trained_models(plan: dict) -> list:
-    """The models this run trains (all but those it uses as they are)."""
-    return [m for m in plan if not plan[m].get("use")]
-
-
-def datasets_of(plan: dict) -> list:
-    """The pair stores the models this run trains need."""
-    return sorted({d for m in plan.values() if not m.get("use") for d in m["datasets"]})

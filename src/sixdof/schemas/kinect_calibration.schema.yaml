@@ -35,7 +35,10 @@ properties:
       type: array
       minItems: 4
       maxItems: 4
-      items: {type: number, minimum: -0.25, maximum: 1.0}
-    description: depth camera -> colour camera, metres (rotation entries in [-1, 1], translation under 0.25 m)
+      items: {type: number, minimum: -1.0, maximum: 1.0}
+    description: >
+      depth camera -> colour camera, metres: every entry within [-1, 1] (rotation entries are, and
+      a translation in millimetres is not); the rigidity and the baseline under 0.25 m are checked
+      by sixdof.kinect.read_calibration
   depth_unit: {const: mm}
   timestamp_tick_s: {type: number, minimum: 1.0e-9, maximum: 0.01, description: seconds per timestamp tick}

@@ -12,7 +12,7 @@ rule export_release:
         objects=BENCHMARK_OBJECTS,
     log:
         "logs/export/release.log",
-    threads: 1
+    threads: 2
     resources:
         mem_mb=2000,
         runtime=30,
@@ -32,7 +32,7 @@ rule export_bop:
         objects=BENCHMARK_OBJECTS,
     log:
         "logs/export/bop.log",
-    threads: 1
+    threads: 2
     resources:
         mem_mb=3000,
         runtime=30,

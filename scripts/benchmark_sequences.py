@@ -1,6 +1,9 @@
 #!/usr/bin/env python
 """Read and write throughput of a packaged zarr sequence against the naive PNG-folder layout
-(the authors' release layout), measured in the same run on the same frames.
+(the authors' release layout), measured in the same run on the same frames; and the release
+export (``sixdof.exchange.export_release``: shard reads, PNGs encoded by --threads threads at
+compression 1) against the naive export (frame by frame, one atomic PNG write at a time,
+OpenCV's default compression 3), which also writes the PNG folder the read test uses.
 
     .venv/bin/python scripts/benchmark_sequences.py results/sequences/dog/interaction_hard.zarr
 """
@@ -15,7 +18,19 @@ from pathlib import Path
 import cv2
 
 from sixdof.exchange import export_release
+from sixdof.images import write_png
 from sixdof.sequences import open_sequence, write_sequence
+
+
+def naive_export(store, out_dir: Path) -> Path:
+    """The release's frames written the naive way: one frame read, one PNG written (atomically,
+    compression 3) at a time."""
+    seq = open_sequence(store)
+    out_dir.mkdir(parents=True)
+    for i in range(len(seq)):
+        write_png(out_dir / f"{i}.png", seq.rgb(i))
+        write_png(out_dir / f"{i}d.png", seq.depth_mm(i))
+    return out_dir
 
 
 def du(path: Path) -> int:
@@ -26,6 +41,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("store")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", default="results/benchmarks/sequence_io.json")
     args = ap.parse_args()
     src = open_sequence(args.store)
@@ -43,14 +59,22 @@ def main() -> None:
             t.append(time.perf_counter() - t0)
         res["zarr_write_fps"] = n / min(t)
         res["zarr_bytes"] = du(tmp / "w0.zarr")
-        t = []
+        t, t_new = [], []
         for k in range(args.repeat):
             t0 = time.perf_counter()
-            export_release(args.store, tmp / f"png{k}")
+            naive_export(args.store, tmp / f"png{k}")
             t.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            export_release(args.store, tmp / f"export{k}", threads=args.threads)
+            t_new.append(time.perf_counter() - t0)
         res["png_write_fps"] = n / min(t)
-        png_dir = next((tmp / "png0").iterdir())
+        res["export_naive_fps"] = n / min(t)
+        res["export_fps"] = n / min(t_new)
+        res["export_speedup"] = min(t) / min(t_new)
+        res["export_threads"] = args.threads
+        png_dir = tmp / "png0"
         res["png_bytes"] = du(png_dir)
+        res["export_png_bytes"] = sum(du(p) for p in (tmp / "export0").iterdir() if p.is_dir())
         t_z, t_p = [], []
         for _ in range(args.repeat):
             s = open_sequence(tmp / "w0.zarr")
@@ -71,6 +95,8 @@ def main() -> None:
     print(f"{'':10s} {'write fps':>10s} {'read fps':>10s} {'MiB':>8s}")
     print(f"{'zarr':10s} {res['zarr_write_fps']:10.1f} {res['zarr_read_fps']:10.1f} {res['zarr_bytes'] / 2**20:8.1f}")
     print(f"{'PNG folder':10s} {res['png_write_fps']:10.1f} {res['png_read_fps']:10.1f} {res['png_bytes'] / 2**20:8.1f}")
+    print(f"release export: naive {res['export_naive_fps']:.1f} frames/s, ours {res['export_fps']:.1f} frames/s "
+          f"({args.threads} threads): {res['export_speedup']:.2f}x; {res['export_png_bytes'] / 2**20:.1f} MiB")
 
 
 if __name__ == "__main__":

@@ -26,7 +26,7 @@ import numpy as np
 
 
 def timed(tracker, frames, gt, valid, protocol="reset"):
-    from sixdof.tracking import run_protocol
+    from sixdof.protocols import run_protocol
 
     res = run_protocol(tracker, frames, gt, valid, protocol)
     t = res["time_s"][~res["reset"] & np.isfinite(res["pose"][:, 0, 0])]
@@ -60,7 +60,7 @@ def naive_deep(model_dir, mesh, width_m, iterations):
     from sixdof.camera import crop_image
     from sixdof.render import Light
     from sixdof.synth import DEFAULT_LIGHT, relative_depth
-    from sixdof.tracking import DeepTracker
+    from sixdof.trackers.render_compare import DeepTracker
 
     class NaiveDeep(DeepTracker):
         def inputs(self, frame, pose):
@@ -101,8 +101,11 @@ def main():
 
     import torch
 
+    from sixdof.protocols import sequence_frames
     from sixdof.sequences import open_sequence
-    from sixdof.tracking import ICPTracker, RandomForestTracker, StaticTracker, DeepTracker, sequence_frames
+    from sixdof.trackers import StaticTracker
+    from sixdof.trackers.render_compare import DeepTracker, ICPTracker
+    from sixdof.trackers.tan2015 import RandomForestTracker
 
     torch.set_num_threads(a.threads)
     seq = open_sequence(f"results/sequences/{a.object}/{a.sequence}.zarr")

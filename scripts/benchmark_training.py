@@ -57,9 +57,9 @@ def main() -> None:
     import numpy as np
     import torch
 
-    from sixdof.objects import read_objects_sheet
     from sixdof.meshes import load_mesh, mesh_info
     from sixdof.networks import build
+    from sixdof.objects import read_objects_sheet
     from sixdof.synth import PairSpec, synthesize
     from sixdof.training import PairData, to_tensors
 

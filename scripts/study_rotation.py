@@ -65,7 +65,7 @@ def main() -> None:
             t_start, seen, step, points = time.process_time(), 0, 0, []
             total_steps, checks = None, []
 
-            def evaluate():
+            def evaluate(net=net, val=val, data=data):  # this iteration's model and data
                 net.eval()
                 P, Y = [], []
                 with torch.no_grad():

@@ -30,9 +30,12 @@ from sixdof import geometry as g
 from sixdof.camera import Intrinsics
 from sixdof.exchange import export_release, import_release, write_pose_csv
 from sixdof.objects import read_objects_sheet
+from sixdof.predictions import write_predictions
+from sixdof.protocols import run_protocol
 from sixdof.sequences import open_sequence, write_sequence
 from sixdof.tables import write_scores
-from sixdof.tracking import StaticTracker, run_import_job, run_protocol, write_predictions
+from sixdof.trackers import StaticTracker
+from sixdof.tracking import run_import_job
 
 CFG = simulator_config((320, 180), pivot_s=2.0)
 SESSIONS = ("lego-interaction_hard", "lego-occlusion_h_30", "calib_pivot_0")
@@ -451,7 +454,7 @@ def _good_csv(path, store):
 
 
 def _frames(n):
-    from sixdof.tracking import Frame
+    from sixdof.trackers import Frame
 
     return [Frame(i, None, None, None, i / 30.0) for i in range(n)]
 

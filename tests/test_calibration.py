@@ -4,8 +4,16 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from sixdof import geometry as g
-from sixdof.calibration import (CalibrationError, apply_depth_correction, board_from_corners, fit_depth_correction,
-                                fit_sphere, fit_sphere_algebraic, icp_point_to_plane, solve_pnp)
+from sixdof.calibration import (
+    CalibrationError,
+    apply_depth_correction,
+    board_from_corners,
+    fit_depth_correction,
+    fit_sphere,
+    fit_sphere_algebraic,
+    icp_point_to_plane,
+    solve_pnp,
+)
 from sixdof.camera import Intrinsics, project
 from sixdof.sync import find_offset
 from sixdof.vicon import ViconLog, segment_at
@@ -89,7 +97,7 @@ def test_icp_recovers_a_small_misalignment(rng):
     nrm = mesh.face_normals[fidx]
     T_true = g.pose_from_euler([0.05, -0.04, 0.06], [0.004, -0.003, 0.002])
     views = []
-    for k in range(3):
+    for _ in range(3):
         T_m2c = g.pose_from_euler(rng.uniform(-1, 1, 3), [0, 0, 0.8])
         obs = g.transform_points(T_m2c @ T_true, pts[::2]) + rng.normal(scale=0.0005, size=(1500, 3))
         views.append((T_m2c, obs))

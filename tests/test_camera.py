@@ -3,8 +3,16 @@ import numpy as np
 import pytest
 
 from sixdof import geometry as g
-from sixdof.camera import (Intrinsics, backproject, depth_m_to_mm, depth_mm_to_m, depth_to_points,
-                           object_crop_window, project, register_depth)
+from sixdof.camera import (
+    Intrinsics,
+    backproject,
+    depth_m_to_mm,
+    depth_mm_to_m,
+    depth_to_points,
+    object_crop_window,
+    project,
+    register_depth,
+)
 
 # Kinect V2 depth camera, libfreenect2 defaults (REFERENCE.md)
 KINECT_DEPTH = Intrinsics(365.456, 365.456, 254.878, 205.395, 512, 424, (0.0905, -0.2682, 0.0, 0.0, 0.0951))
@@ -101,7 +109,7 @@ def test_resized_and_cropped_intrinsics_project_consistently(rng):
     assert np.isclose(half.fx, 540.685) and np.isclose(half.cx, 479.5)
     p = np.array([[0.05, -0.02, 0.9]])
     u_full, _ = project(p, intr)
-    u0, v0, side = object_crop_window(p[0], 0.2, intr)
+    u0, v0, side = object_crop_window(p[0], 0.2, 0.0, intr)
     crop = intr.cropped(u0, v0, side, 150)
     uc, _ = project(p, crop)
     # the object origin sits at the centre of the crop

@@ -5,9 +5,11 @@ import pytest
 
 from sixdof.exchange import ExchangeFormatError, write_pose_csv
 from sixdof.geometry import opencv_to_opengl
-from sixdof.tables import check_sanity, table2, table3
 from sixdof.plan import model_plan, tracker_plan
-from sixdof.tracking import StaticTracker, count_failures, import_release_predictions, run_protocol
+from sixdof.predictions import import_release_predictions
+from sixdof.protocols import count_failures, run_protocol
+from sixdof.tables import check_sanity, table2, table3
+from sixdof.trackers import StaticTracker
 from test_tables import run_all
 from test_tracking import frames, moving_gt
 

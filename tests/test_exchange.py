@@ -6,8 +6,7 @@ import pytest
 
 from sixdof import geometry as g
 from sixdof.camera import Intrinsics
-from sixdof.exchange import (ExchangeFormatError, export_bop, export_release, import_release, read_bop_scene,
-                             read_pose_csv)
+from sixdof.exchange import ExchangeFormatError, export_bop, export_release, import_release, read_bop_scene, read_pose_csv
 from sixdof.sequences import open_sequence, write_sequence
 
 INTR = Intrinsics(300.0, 300.0, 79.5, 59.5, 160, 120)

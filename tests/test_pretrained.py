@@ -5,11 +5,11 @@ import subprocess
 
 import pytest
 import yaml
-from conftest import ROOT
 from snakemake.utils import validate
 
+from conftest import ROOT
 from sixdof.hashing import config_hash
-from sixdof.training import PROVENANCE, OUTPUTS, load_model, planned_training_config
+from sixdof.training import OUTPUTS, PROVENANCE, load_model, planned_training_config
 
 
 def merged_config(*files):

@@ -58,11 +58,10 @@ def test_the_wheel_declares_its_dependencies_and_imports(tmp_path):
     import ast
     import importlib.metadata as md
     import re
+    import shutil
     import subprocess
     import sys
     import zipfile
-
-    import shutil
 
     proj = tmp_path / "proj"  # built from a copy: setuptools writes build/ and *.egg-info beside the sources
     shutil.copytree(ROOT / "src", proj / "src", ignore=shutil.ignore_patterns("*.egg-info", "__pycache__"))
@@ -115,3 +114,15 @@ def test_config_reference_is_generated_from_the_schema_and_lists_every_key():
 
     missing = [k for k in keys(schema("config")) if f"| `{k}` |" not in text]
     assert not missing and len(list(keys(schema("config")))) > 100
+
+
+def test_ruff_is_clean():
+    """pyflakes, import order and bugbear over the package, tests, scripts and workflow scripts
+    (settings in pyproject.toml)."""
+    import subprocess
+    import sys
+
+    ruff = Path(sys.executable).with_name("ruff")
+    proc = subprocess.run([str(ruff), "check", "src", "tests", "scripts", "workflow_scripts"], cwd=ROOT,
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr

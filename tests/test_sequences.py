@@ -7,7 +7,7 @@ import zarr
 
 from sixdof import geometry as g
 from sixdof.camera import Intrinsics
-from sixdof.sequences import (SequenceFormatError, SequenceWriter, open_sequence, write_sequence)
+from sixdof.sequences import SequenceFormatError, SequenceWriter, open_sequence, write_sequence
 
 INTR = Intrinsics(60.0, 60.0, 23.5, 15.5, 48, 32)
 

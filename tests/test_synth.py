@@ -6,9 +6,24 @@ from scipy import stats
 
 from sixdof.camera import Intrinsics, crop_image, object_crop_window
 from sixdof.geometry import apply_pose_change, make_pose, pose_change_between, random_rotations
-from sixdof.synth import (SYNTH_CAMERA, PairSpec, channel_sums, crop_windows, decode_labels, encode_labels,
-                          kinect_depth_resolution, make_pairs, open_pairs, relative_depth, sample_directions,
-                          sample_pose_changes, shade, sphere_poses, stats_from_sums, synthesize)
+from sixdof.synth import (
+    SYNTH_CAMERA,
+    PairSpec,
+    channel_sums,
+    crop_windows,
+    decode_labels,
+    encode_labels,
+    kinect_depth_resolution,
+    make_pairs,
+    open_pairs,
+    relative_depth,
+    sample_directions,
+    sample_pose_changes,
+    shade,
+    sphere_poses,
+    stats_from_sums,
+    synthesize,
+)
 
 
 def test_directions_are_uniform_on_the_sphere(rng):
@@ -99,7 +114,7 @@ def test_crop_image_samples_the_rays_of_the_cropped_intrinsics():
     intr = Intrinsics(500.0, 500.0, 319.5, 239.5, 640, 480)
     u, v = np.meshgrid(np.arange(640), np.arange(480))
     img = np.stack([u, v], -1)
-    win = object_crop_window([0.05, -0.02, 0.8], 0.2, intr)
+    win = object_crop_window([0.05, -0.02, 0.8], 0.2, 0.0, intr)
     crop = intr.cropped(*win, 50)
     out = crop_image(img, win, 50)
     # output pixel (i, j) comes from the full-image pixel its centre ray hits
@@ -157,7 +172,7 @@ def test_shading_matches_the_lit_renders_of_the_captures(obj, data_dir):
     ours = shade(alb, dep, crops, direction_cam=L.direction_cam, intensity=L.intensity, ambient=L.ambient,
                  srgb=r.albedo_is_srgb(f"shade_{obj}"))
     for i in range(len(T)):
-        lit = r.render_crop([(f"shade_{obj}", T[i])], SYNTH_CAMERA, object_crop_window(T[i, :3, 3], w * 1.1, SYNTH_CAMERA),
+        lit = r.render_crop([(f"shade_{obj}", T[i])], SYNTH_CAMERA, object_crop_window(T[i, :3, 3], w, 0.1, SYNTH_CAMERA),
                             96, light=L)
         both = (lit.mask > 0) & msk[i]
         assert np.abs(lit.rgb[both].mean(0) - ours[i][both].mean(0)).max() < 6.0

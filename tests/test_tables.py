@@ -5,8 +5,9 @@ import numpy as np
 import pandas as pd
 
 from sixdof.geometry import pose_from_rotvec
+from sixdof.protocols import run_protocol
 from sixdof.tables import frame_scores, render_table, table3
-from sixdof.tracking import GroundTruthTracker, StaticTracker, run_protocol
+from sixdof.trackers import GroundTruthTracker, StaticTracker
 from test_tracking import frames
 
 SEQS = [("stability_near_1", "stability", {"kind": "near"}), ("occlusion_h_30", "occlusion", {"occlusion_percent": 30}),

@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 
 from sixdof.camera import Intrinsics
-from sixdof.geometry import make_pose, pose_from_rotvec
+from sixdof.geometry import pose_from_rotvec
 from sixdof.metrics import binned_medians, ground_truth_speed, jitter, tracking_errors
-from sixdof.tracking import (Frame, GroundTruthTracker, StaticTracker, Tracker, load_tracker, protocol_for,
-                             run_protocol)
+from sixdof.protocols import protocol_for, run_protocol
+from sixdof.trackers import Frame, GroundTruthTracker, StaticTracker, Tracker, load_tracker
 
 INTR = Intrinsics(500.0, 500.0, 31.5, 23.5, 64, 48)
 
@@ -100,9 +100,9 @@ def test_bad_trackers_are_named():
     with pytest.raises(ValueError, match="module:Class"):
         load_tracker("nonsense")
     with pytest.raises(ValueError, match="cannot load"):
-        load_tracker("sixdof.tracking:NoSuchTracker")
-    with pytest.raises(ValueError, match="not a sixdof.tracking.Tracker"):
-        load_tracker("sixdof.tracking:Frame")
+        load_tracker("sixdof.trackers:NoSuchTracker")
+    with pytest.raises(ValueError, match="not a sixdof.trackers.Tracker"):
+        load_tracker("sixdof.trackers:Frame")
     assert load_tracker("test_tracking:Broken").name == "broken"
     assert isinstance(load_tracker("static"), StaticTracker)
     with pytest.raises(ValueError, match="protocol"):
@@ -132,7 +132,7 @@ def slow_motion(n):
 
 
 def test_icp_tracker_follows_a_rendered_object(data_dir):
-    from sixdof.tracking import ICPTracker
+    from sixdof.trackers.render_compare import ICPTracker
 
     gt = slow_motion(12)
     fr = rendered_frames(data_dir / "objects/dog/model.ply", gt, CAM)
@@ -147,7 +147,7 @@ def test_deep_tracker_sees_what_training_pairs_show(data_dir, tmp_path):
     """The tracker's two inputs at the true pose: the render (x_pred) and the observed crop
     (x_obs) of a frame rendered at that pose agree, as image A and a clean image B do."""
     from sixdof.synth import PairSpec, synthesize
-    from sixdof.tracking import DeepTracker
+    from sixdof.trackers.render_compare import DeepTracker
     from sixdof.training import train_model
 
     mesh = data_dir / "objects/lego/model.ply"
@@ -167,7 +167,7 @@ def test_deep_tracker_sees_what_training_pairs_show(data_dir, tmp_path):
 
 
 def test_random_forest_tracker_follows_a_rendered_object(data_dir):
-    from sixdof.tracking import RandomForestTracker
+    from sixdof.trackers.tan2015 import RandomForestTracker
 
     mesh = data_dir / "objects/dog/model.ply"
     gt = slow_motion(12)
@@ -182,7 +182,7 @@ def test_random_forest_tracker_follows_a_rendered_object(data_dir):
 
 def test_prediction_files_round_trip_and_export(tmp_path):
     from sixdof.exchange import read_pose_csv, write_pose_csv
-    from sixdof.tracking import read_predictions, write_predictions
+    from sixdof.predictions import read_predictions, write_predictions
 
     gt = moving_gt(20)
     valid = np.ones(20, bool)
@@ -208,7 +208,8 @@ def test_prediction_files_round_trip_and_export(tmp_path):
 def test_a_tracker_lost_behind_the_camera_keeps_its_estimate(data_dir):
     """An estimate that ran off behind the camera cannot be rendered or cropped: the tracker keeps
     it (and the protocol's failure rule resets it) instead of ending the tracking job."""
-    from sixdof.tracking import ICPTracker, RandomForestTracker
+    from sixdof.trackers.render_compare import ICPTracker
+    from sixdof.trackers.tan2015 import RandomForestTracker
 
     gt = slow_motion(3)
     fr = rendered_frames(data_dir / "objects/dog/model.ply", gt, CAM)

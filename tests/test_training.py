@@ -6,8 +6,8 @@ import pytest
 import torch
 from safetensors.torch import load_file
 
-from sixdof.synth import PairSpec, synthesize
 from sixdof.plan import dataset_name, model_plan, parse_dataset_name
+from sixdof.synth import PairSpec, synthesize
 from sixdof.training import OUTPUTS, PairData, _evaluate, learning_rate, load_model, output_correlations, train_model
 
 NET = {"architecture": "garon2018", "width": 0.125}

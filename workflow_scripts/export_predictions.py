@@ -1,5 +1,5 @@
+from sixdof.predictions import export_release_predictions
 from sixdof.runlog import log_to
-from sixdof.tracking import export_release_predictions
 
 with log_to(snakemake.log[0]) as log:
     export_release_predictions(list(snakemake.input.predictions), snakemake.output[0])

@@ -1,8 +1,8 @@
 import json
 
+from sixdof.plan import parse_dataset_name
 from sixdof.runlog import log_to
 from sixdof.synth import PairSpec, synthesize
-from sixdof.plan import parse_dataset_name
 
 # the worker processes are spawned: they import this file again, as __mp_main__
 if __name__ == "__main__":

@@ -3,13 +3,13 @@
 rotation angle in degrees (:mod:`sixdof.metrics`)."""
 from __future__ import annotations
 
-from .formats import read_json
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from . import atomic
+from .formats import read_json
 from .geometry import inverse, m_to_mm, mm_to_m
 from .ground_truth import read_poses
 from .metrics import pose_errors

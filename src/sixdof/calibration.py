@@ -237,9 +237,3 @@ def icp_candidates(model_pts, model_nrm, views, T_centroid, rotations, max_dist_
                or np.linalg.norm(rotvec_of(inverse(cand[1]) @ d[1])) > np.deg2rad(3) for d in distinct):
             distinct.append(cand)
     return distinct
-
-
-def icp_global(model_pts, model_nrm, views, T_centroid, rotations, max_dist_m=0.02):
-    """The best of :func:`icp_candidates`: ``(T, info)``."""
-    _, T, info = icp_candidates(model_pts, model_nrm, views, T_centroid, rotations, max_dist_m)[0]
-    return T, info

@@ -225,11 +225,14 @@ def register_depth(depth_src_m, intr_src: Intrinsics, intr_dst: Intrinsics, T_sr
     return depth, reg.reshape(H, W)
 
 
-def object_crop_window(t_obj_m, size_m: float, intr: Intrinsics):
-    """Square window for an object-centred crop, as the tracker uses: a fronto-parallel square of
-    side ``size_m`` (object width x (1 + margin)) at the depth of the object origin, centred on the
-    origin's projection. Returns ``(u0, v0, side_px)`` (top-left pixel edge, side in pixels):
-    :math:`s = f_x \\, size / z`, :math:`u_0 = u_c + 1/2 - s/2`."""
+def object_crop_window(t_obj_m, width_m: float, margin: float, intr: Intrinsics):
+    """Square window for an object-centred crop, as the trackers and the training pairs use (the
+    one home of this convention): a fronto-parallel square of side
+    :math:`size = w (1 + margin)` (object width ``width_m``, bounding-box ``margin``) at the depth
+    of the object origin, centred on the origin's projection. Returns ``(u0, v0, side_px)``
+    (top-left pixel edge, side in pixels): :math:`s = f_x \\, size / z`,
+    :math:`u_0 = u_c + 1/2 - s/2`."""
+    size_m = float(width_m) * (1.0 + float(margin))
     t = np.asarray(t_obj_m, dtype=np.float64).reshape(3)
     if t[2] <= 0:
         raise ValueError(f"object origin behind the camera (z = {t[2]:.3f} m)")

@@ -17,12 +17,21 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from . import atomic, kinect, vicon
-from .formats import read_json
-from .calibration import (CalibrationError, apply_depth_correction, board_from_corners, detect_checkerboard,
-                          fit_depth_correction, fit_sphere, icp_candidates, icp_point_to_plane, solve_pnp)
+from .calibration import (
+    CalibrationError,
+    apply_depth_correction,
+    board_from_corners,
+    detect_checkerboard,
+    fit_depth_correction,
+    fit_sphere,
+    icp_candidates,
+    icp_point_to_plane,
+    solve_pnp,
+)
 from .camera import depth_mm_to_m, depth_to_points, normalized_rays, project
-from .images import write_png
+from .formats import read_json
 from .geometry import inverse, m_to_mm, make_pose, mm_to_m, pose_from_euler, transform_points
+from .images import write_png
 
 log = logging.getLogger("sixdof.capture")
 
@@ -352,7 +361,7 @@ def object_calibration(objcal_dir, mesh_path, kinect_json, sync_json, depth_json
     # geometry proposes, appearance decides: near-symmetric shapes fit the depth almost equally
     # well upside down, but not the colour images
     cands = []
-    for score, T0, info0 in icp_candidates(pts, nrm, coarse, T_start, rotations, max_dist_m=0.04)[:6]:
+    for _score, T0, info0 in icp_candidates(pts, nrm, coarse, T_start, rotations, max_dist_m=0.04)[:6]:
         T, info = icp_point_to_plane(pts, nrm, views, T0, max_dist_m=0.01, n_iter=50)
         cands.append((T, info, info0))
     best_rms = min(c[1]["rms_m"] for c in cands)

@@ -12,7 +12,7 @@ For one observation (colour ``rgb`` uint8, relative depth ``rel`` in metres with
   hand, clutter next to the object).
 
 Captured side: crops of the packaged sequences at their ground-truth poses, cut exactly as the
-tracker cuts them (:class:`sixdof.tracking._ModelCrops`), the object mask from the render at the
+tracker cuts them (:class:`sixdof.trackers.render_compare.ModelCrops`), the object mask from the render at the
 ground truth. Pair side: image B of the pair store with its stored object mask (``mask_b``).
 Statistics are pooled over all sampled pixels (not averaged per image).
 """
@@ -88,11 +88,12 @@ def pair_stats(pairs_zarr, n_max: int = 512, seed: int = 0) -> dict:
 def capture_stats(stores, mesh_path, width_m: float, margin: float, crop_px: int, every: int = 3) -> dict:
     """Statistics of the tracker's observed crops at the ground-truth pose, every ``every``-th
     valid frame of the packaged sequences ``stores``."""
+    from .protocols import sequence_frames
     from .sequences import open_sequence
     from .synth import FAR_M, relative_depth
-    from .tracking import _mesh_key, _ModelCrops, sequence_frames
+    from .trackers.render_compare import ModelCrops, mesh_key
 
-    crops = _ModelCrops(_mesh_key(mesh_path), mesh_path, width_m, margin, crop_px)
+    crops = ModelCrops(mesh_key(mesh_path), mesh_path, width_m, margin, crop_px)
     pool = _Pool()
     for store in stores:
         seq = open_sequence(store)

@@ -23,8 +23,8 @@ import numpy as np
 
 from . import atomic
 from .camera import Intrinsics
-from .images import write_png
 from .geometry import m_to_mm, mm_to_m, opencv_to_opengl, opengl_to_opencv
+from .images import PngFolderWriter
 from .sequences import open_sequence, write_sequence
 
 
@@ -92,17 +92,21 @@ def _is_number(s) -> bool:
 
 
 # ------------------------------------------------------------------------------- release
-def export_release(store, out_root, mesh_path=None) -> Path:
+def export_release(store, out_root, mesh_path=None, threads: int = 1) -> Path:
     """Write a packaged sequence in the release layout under ``out_root``. Invalid frames get an
-    identity pose in ``poses.npy`` and are listed in ``meta_data.json``."""
+    identity pose in ``poses.npy`` and are listed in ``meta_data.json``. Frames are read a shard
+    at a time and their PNGs encoded by ``threads`` threads (:class:`sixdof.images.PngFolderWriter`,
+    compression level 1); the folder is written atomically."""
     seq = open_sequence(store)
     obj, name = seq.object, seq.name
     out = Path(out_root) / f"{obj}_{name}"
     with atomic.atomic_path(out) as tmp:
         tmp.mkdir(parents=True)
-        for i in range(len(seq)):
-            write_png(tmp / f"{i}.png", seq.rgb(i))
-            write_png(tmp / f"{i}d.png", seq.depth_mm(i))
+        with PngFolderWriter(threads) as w:
+            for start, rgb, depth in seq.blocks():
+                for k in range(len(rgb)):
+                    w.put(tmp / f"{start + k}.png", rgb[k])
+                    w.put(tmp / f"{start + k}d.png", depth[k])
         poses = np.where(seq.valid[:, None, None], seq.poses, np.eye(4))
         gl = opencv_to_opengl(poses)
         np.save(tmp / "poses.npy", gl.reshape(len(seq), 16))
@@ -127,13 +131,13 @@ def _write_geometry(mesh_path, obj_dir) -> None:
     atomic.write_bytes(Path(obj_dir) / "geometry.ply", load_mesh(mesh_path).export(file_type="ply"))
 
 
-def export_release_dataset(stores, meshes_by_object: dict, out_root) -> Path:
+def export_release_dataset(stores, meshes_by_object: dict, out_root, threads: int = 1) -> Path:
     """Every store in the release layout, plus ``{object}/geometry.ply`` for each object."""
     out_root = Path(out_root)
     with atomic.atomic_path(out_root) as tmp:
         tmp.mkdir(parents=True)
         for store in stores:
-            export_release(store, tmp)
+            export_release(store, tmp, threads=threads)
         for obj, mesh in meshes_by_object.items():
             _write_geometry(mesh, tmp / obj)
     return out_root
@@ -263,10 +267,11 @@ def import_release(seq_dir, out_store, fps: float = 30.0) -> Path:
 
 
 # ----------------------------------------------------------------------------------- BOP
-def export_bop(stores, meshes_by_object: dict, out_root, mask_tolerance_mm: float = 15.0) -> Path:
+def export_bop(stores, meshes_by_object: dict, out_root, mask_tolerance_mm: float = 15.0, threads: int = 1) -> Path:
     """Write sequences as BOP scenes (one scene per sequence, numbered in order) with models in
     mm. ``mask_visib``: the rendered object where the observed depth is missing or not more than
-    ``mask_tolerance_mm`` in front of it."""
+    ``mask_tolerance_mm`` in front of it. PNGs are encoded by ``threads`` threads while the next
+    mask renders (:class:`sixdof.images.PngFolderWriter`)."""
     from .meshes import load_mesh, mesh_info
     from .render import get_renderer
 
@@ -293,34 +298,40 @@ def export_bop(stores, meshes_by_object: dict, out_root, mask_tolerance_mm: floa
             sd = tmp / f"{s_id:06d}"
             for sub in ("rgb", "depth", "mask_visib"):
                 (sd / sub).mkdir(parents=True)
-            K = seq.intrinsics.K
             cams, gts, gt_info = {}, {}, {}
-            for i in range(len(seq)):
-                write_png(sd / "rgb" / f"{i:06d}.png", seq.rgb(i))
-                d_mm = seq.depth_mm(i)
-                write_png(sd / "depth" / f"{i:06d}.png", d_mm)
-                cams[str(i)] = {"cam_K": K.ravel().tolist(), "depth_scale": 1.0}
-                if not seq.valid[i]:
-                    gts[str(i)] = []
-                    gt_info[str(i)] = []
-                    continue
-                T = seq.poses[i]
-                gts[str(i)] = [{"obj_id": obj_ids[seq.object], "cam_R_m2c": T[:3, :3].ravel().tolist(),
-                                "cam_t_m2c": m_to_mm(T[:3, 3]).tolist()}]
-                res = r.render([(f"bop_{seq.object}", T)], seq.intrinsics, rgb=False)
-                full = res.mask > 0
-                obs = d_mm.astype(np.float64)
-                vis = full & ((obs == 0) | (obs >= m_to_mm(res.depth) - mask_tolerance_mm))
-                write_png(sd / "mask_visib" / f"{i:06d}_000000.png", (vis * 255).astype(np.uint8))
-                gt_info[str(i)] = [{"bbox_obj": _bbox(full), "bbox_visib": _bbox(vis), "px_count_all": int(full.sum()),
-                                    "px_count_valid": int((full & (obs > 0)).sum()), "px_count_visib": int(vis.sum()),
-                                    "visib_fract": float(vis.sum() / max(1, full.sum()))}]
+            with PngFolderWriter(threads) as w:
+                for start, rgb, depth in seq.blocks():
+                    for k in range(len(rgb)):
+                        i = start + k
+                        _bop_frame(w, sd, i, rgb[k], depth[k], seq, r, obj_ids, mask_tolerance_mm, cams, gts, gt_info)
             atomic.write_json(sd / "scene_camera.json", cams)
             atomic.write_json(sd / "scene_gt.json", gts)
             atomic.write_json(sd / "scene_gt_info.json", gt_info)
             scenes[f"{s_id:06d}"] = {"object": seq.object, "sequence": seq.name}
         atomic.write_json(tmp / "scenes.json", scenes)
     return out_root
+
+
+def _bop_frame(w, sd, i, rgb, d_mm, seq, r, obj_ids, mask_tolerance_mm, cams, gts, gt_info) -> None:
+    """One frame of a BOP scene: its images (through the writer ``w``), camera, truth and mask."""
+    w.put(sd / "rgb" / f"{i:06d}.png", rgb)
+    w.put(sd / "depth" / f"{i:06d}.png", d_mm)
+    cams[str(i)] = {"cam_K": seq.intrinsics.K.ravel().tolist(), "depth_scale": 1.0}
+    if not seq.valid[i]:
+        gts[str(i)] = []
+        gt_info[str(i)] = []
+        return
+    T = seq.poses[i]
+    gts[str(i)] = [{"obj_id": obj_ids[seq.object], "cam_R_m2c": T[:3, :3].ravel().tolist(),
+                    "cam_t_m2c": m_to_mm(T[:3, 3]).tolist()}]
+    res = r.render([(f"bop_{seq.object}", T)], seq.intrinsics, rgb=False)
+    full = res.mask > 0
+    obs = d_mm.astype(np.float64)
+    vis = full & ((obs == 0) | (obs >= m_to_mm(res.depth) - mask_tolerance_mm))
+    w.put(sd / "mask_visib" / f"{i:06d}_000000.png", (vis * 255).astype(np.uint8))
+    gt_info[str(i)] = [{"bbox_obj": _bbox(full), "bbox_visib": _bbox(vis), "px_count_all": int(full.sum()),
+                        "px_count_valid": int((full & (obs > 0)).sum()), "px_count_visib": int(vis.sum()),
+                        "visib_fract": float(vis.sum() / max(1, full.sum()))}]
 
 
 def _bbox(mask):

@@ -43,7 +43,6 @@ def ground_truth(session_dir, kinect_json, sync_json, objcal_json, out_path, max
     the local fit of the object's Vicon trajectory (:func:`sixdof.vicon.segment_at`)."""
     from .capture import Chain
     from .formats import read_json
-
     from .geometry import ms_to_s
 
     ch = Chain(session_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms))

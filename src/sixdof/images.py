@@ -11,12 +11,55 @@ from . import atomic
 def write_png(path, img, rgb: bool = True, compression: int = 3) -> None:
     """Write ``img`` as PNG, atomically. ``rgb``: a 3-channel image is RGB (converted to OpenCV's
     BGR); single-channel images (8 or 16 bit) are written as they are."""
+    try:
+        data = encode_png(img, rgb, compression)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    atomic.write_bytes(path, data)
+
+
+def encode_png(img, rgb: bool = True, compression: int = 3) -> bytes:
+    """PNG bytes of ``img`` (see :func:`write_png`)."""
     if rgb and img.ndim == 3:
         img = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
     ok, buf = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, compression])
     if not ok:
-        raise ValueError(f"{path}: cannot encode a {img.dtype} {img.shape} image as PNG")
-    atomic.write_bytes(path, buf.tobytes())
+        raise ValueError(f"cannot encode a {img.dtype} {img.shape} image as PNG")
+    return buf.tobytes()
+
+
+class PngFolderWriter:
+    """PNGs written into a folder that is itself written atomically (no per-file rename needed):
+    encoded by ``threads`` worker threads (OpenCV's encoder releases the GIL), written in the
+    order given. Use as a context manager; leaving it waits for every file and raises the first
+    error."""
+
+    def __init__(self, threads: int = 2, compression: int = 1):
+        from concurrent.futures import ThreadPoolExecutor
+
+        self.compression = int(compression)
+        self.pool = ThreadPoolExecutor(max(1, int(threads)))
+        self.futures = []
+
+    def _write(self, path, img, rgb):
+        with open(path, "wb") as fh:
+            fh.write(encode_png(img, rgb, self.compression))
+
+    def put(self, path, img, rgb: bool = True) -> None:
+        self.futures.append(self.pool.submit(self._write, path, np.ascontiguousarray(img), rgb))
+        if len(self.futures) > 64:  # bound the frames held in memory
+            self.futures.pop(0).result()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        try:
+            for f in self.futures:
+                f.result()
+        finally:
+            self.pool.shutdown(wait=True, cancel_futures=True)
+        return False
 
 
 def colourise_depth(d_mm, lo=400, hi=2500):

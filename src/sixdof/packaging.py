@@ -8,7 +8,6 @@ the marker report, the corrected pixels of every frame (before, after, and with 
 """
 from __future__ import annotations
 
-from .formats import read_json
 from pathlib import Path
 
 import cv2
@@ -18,9 +17,10 @@ import pandas as pd
 from . import atomic, kinect
 from .calibration import apply_depth_correction
 from .camera import PinholeToDistorted, depth_m_to_mm, depth_mm_to_m, register_depth
+from .formats import read_json
 from .geometry import inverse, m_to_mm, mm_to_m, ms_to_s
-from .images import colourise_depth, write_png
 from .ground_truth import read_poses
+from .images import colourise_depth, write_png
 from .markers import inpaint_telea, remove_markers, swept_by_motion, visible_markers
 from .sequences import SequenceWriter
 

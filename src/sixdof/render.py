@@ -167,7 +167,7 @@ class Renderer:
         for k in keys:
             if k not in self._nodes:
                 raise KeyError(f"mesh {k!r} was not added to the renderer")
-        for k, node in self._nodes.items():
+        for node in self._nodes.values():
             node.mesh.is_visible = False
         for k, T in objects:
             node = self._nodes[k]
@@ -321,7 +321,7 @@ class Renderer:
             self._instanced[key] = inst
         data = np.repeat(self._park[None], inst["capacity"], 0)
         data[:n] = mats_gl
-        for k, node in self._nodes.items():
+        for node in self._nodes.values():
             node.mesh.is_visible = False
         inst["mesh"].is_visible = True
         self._set_camera(intr)
@@ -398,6 +398,18 @@ def get_renderer(msaa: bool = True, raster_threads: int | None = None) -> Render
     elif _RENDERER.msaa != msaa:
         raise RuntimeError(f"this process's renderer was created with msaa={_RENDERER.msaa}")
     return _RENDERER
+
+
+def current_renderer() -> Renderer | None:
+    """The process's renderer if one was made, else None (nothing is created)."""
+    return _RENDERER
+
+
+def crop_renderer() -> Renderer:
+    """The process's renderer for small crops: the one already made, else one without MSAA that
+    rasterises in the calling thread (a tracking process draws one small crop at a time, as the
+    pair generator does)."""
+    return _RENDERER if _RENDERER is not None else get_renderer(msaa=False, raster_threads=0)
 
 
 def _disable_msaa() -> None:

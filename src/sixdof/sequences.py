@@ -259,6 +259,14 @@ class Sequence:
             raise KeyError(f"{self.path}: no extra array {name!r}")
         return self._read(name, i)
 
+    def blocks(self):
+        """``(first frame, rgb block, depth_mm block)`` over the whole sequence, one shard of
+        ``frames_per_shard`` frames at a time (each shard read and decoded once)."""
+        n, block = len(self), max(1, int(self.attrs.get("frames_per_shard", 1)))
+        for start in range(0, n, block):
+            sl = slice(start, min(n, start + block))
+            yield start, self.rgb(sl), self.depth_mm(sl)
+
     def frame(self, i: int) -> dict:
         return {"rgb": self.rgb(i), "depth_mm": self.depth_mm(i), "pose": self.poses[i],
                 "valid": bool(self.valid[i]), "timestamp_s": float(self.timestamps[i])}

@@ -31,13 +31,22 @@ from scipy.spatial.transform import Rotation
 
 from . import atomic, kinect, scene, vicon
 from .camera import PinholeToDistorted, depth_m_to_mm, project
-from .geometry import (compose, fit_rigid, inverse, look_at, m_to_mm, make_pose, mm_to_m, ms_to_s, pose_from_rotvec,
-                       transform_points)
+from .geometry import (
+    compose,
+    fit_rigid,
+    inverse,
+    look_at,
+    m_to_mm,
+    make_pose,
+    mm_to_m,
+    ms_to_s,
+    pose_from_rotvec,
+    transform_points,
+)
 from .hashing import derive_seed
 from .images import colourise_depth, write_png
-from .plan import parse_session
-
 from .kinect import COLOR_FULL, DEPTH  # the Kinect V2's nominal intrinsics
+from .plan import parse_session
 
 SENSOR_DEFAULTS = {
     "vicon_noise_static_mm": 0.15,      # marker noise of a static body

@@ -30,7 +30,7 @@ from scipy.spatial.transform import Rotation
 
 from . import atomic
 from .camera import Intrinsics, object_crop_window
-from .geometry import apply_pose_change, inverse, look_at, make_pose
+from .geometry import apply_pose_change, inverse, look_at, make_pose, mm_to_m
 from .render import Light, select_platform
 from .sequences import chunk_file_counts
 
@@ -45,28 +45,32 @@ SYNTH_CAMERA = Intrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
 DEFAULT_LIGHT = asdict(Light())
 
 
+def _synth_defaults() -> tuple[dict, dict]:
+    """The ``synth`` section's defaults and its ``augment`` defaults, from the config schema
+    (their one home)."""
+    from .formats import schema
+
+    props = schema("config")["properties"]["synth"]["properties"]
+    return ({k: v.get("default") for k, v in props.items()},
+            {k: v["default"] for k, v in props["augment"]["properties"].items()})
+
+
+_SYNTH, _AUGMENT = _synth_defaults()
+
+
 @dataclass
 class PairSpec:
-    """Everything that defines a pair dataset (stored with it and with the models trained on it)."""
+    """Everything that defines a pair dataset (stored with it and with the models trained on it).
+    Defaults are the config schema's (``synth``: ``crop_px``, ``dt_mm``, ``dr_deg``, ``sampler``,
+    ``margin``, ``radius_m``, ``augment``, each described there)."""
 
-    crop_px: int = 64
-    dt_m: float = 0.03
-    dr_deg: float = 20.0
-    sampler: str = "paper"
-    margin: float = 0.1
-    radius_m: tuple = (0.4, 1.5)
-    augment: dict = field(default_factory=lambda: {
-        "background": 1.0,       # probability of compositing a background crop
-        "hand": 0.75,            # probability of a hand-shaped occluder 0-500 mm in front
-        "hsv": 1.0,              # hue +-3 (OpenCV units), saturation and value x [0.8, 1.2]
-        "rgb_noise": 2.0,        # sigma up to, 8-bit levels
-        "depth_noise_mm": 5.0,   # sigma up to
-        "blur": 0.3,             # probability of a Gaussian blur (sigma up to 1 px)
-        "kinect_depth": 0.7,     # probability of resampling depth to the Kinect V2's resolution
-        "dropout": 0.3,          # probability of dropping one modality (RGB or depth) of B
-        "holes": 1.0,            # scale of the Kinect V2 hole model (KINECT_HOLES); 0 = none
-        "near_background": 0.5,  # probability that the background stands within 100 mm behind the object
-    })
+    crop_px: int = _SYNTH["crop_px"]
+    dt_m: float = float(mm_to_m(_SYNTH["dt_mm"]))
+    dr_deg: float = float(_SYNTH["dr_deg"])
+    sampler: str = _SYNTH["sampler"]
+    margin: float = _SYNTH["margin"]
+    radius_m: tuple = tuple(_SYNTH["radius_m"])
+    augment: dict = field(default_factory=lambda: dict(_AUGMENT))
 
     def __post_init__(self):
         if self.sampler not in SAMPLERS:
@@ -320,7 +324,7 @@ def random_light(rng) -> dict:
 
 def crop_windows(poses, width_m: float, margin: float, intr: Intrinsics, out_px: int) -> list:
     """The crop intrinsics of each pose's window (:func:`sixdof.camera.object_crop_window`)."""
-    return [intr.cropped(*object_crop_window(T[:3, 3], width_m * (1.0 + margin), intr), out_px) for T in poses]
+    return [intr.cropped(*object_crop_window(T[:3, 3], width_m, margin, intr), out_px) for T in poses]
 
 
 def kinect_depth_resolution(depth, crop: Intrinsics, kinect_fx: float):
@@ -480,7 +484,7 @@ def augment_observed(rng, rgb, rel_depth, mask, crop: Intrinsics, aug: dict, bac
     if rng.random() < aug["blur"]:
         rgb = cv2.GaussianBlur(rgb, (0, 0), rng.uniform(0.3, 1.0))
     valid = rel_depth < FAR_M
-    sd = rng.uniform(0, aug["depth_noise_mm"]) * 1e-3
+    sd = float(mm_to_m(rng.uniform(0, aug["depth_noise_mm"])))
     if sd > 0:
         rel_depth = np.where(valid, np.clip(rel_depth + rng.normal(0, sd, rel_depth.shape), -FAR_M, FAR_M), FAR_M).astype(np.float32)
     if rng.random() < aug["kinect_depth"]:
@@ -537,7 +541,7 @@ def make_pairs_naive(renderer, key: str, width_m: float, spec: PairSpec, rng, n:
     S = spec.crop_px
     out = {"rgb_a": [], "depth_a": [], "rgb_b": [], "depth_b": [], "dropout": []}
     for i in range(n):
-        win = object_crop_window(T_a[i, :3, 3], width_m * (1.0 + spec.margin), camera)
+        win = object_crop_window(T_a[i, :3, 3], width_m, spec.margin, camera)
         crop = camera.cropped(*win, S)
         z_c = T_a[i, 2, 3]
         ra = renderer.render([(key, T_a[i])], camera, light=Light(**DEFAULT_LIGHT))

@@ -50,9 +50,9 @@ def score_sequences(tracker: str, pred_paths, stores) -> pd.DataFrame:
     holding their ground truth, in the same order), with ``tracker``, ``object``, ``sequence``
     and ``scenario`` columns. A prediction file must belong to its store: same object, sequence
     and frame count (``ValueError`` naming both otherwise)."""
+    from .predictions import read_predictions
     from .scenarios import parse_sequence
     from .sequences import open_sequence
-    from .tracking import read_predictions
 
     parts = []
     for pred, store in zip(pred_paths, stores):

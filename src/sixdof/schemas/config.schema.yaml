@@ -311,7 +311,7 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: Trackers on every sequence under the paper's protocols, scores and tables (sixdof.tracking, sixdof.tables, docs/tracking.md).
+    description: Trackers on every sequence under the paper's protocols, scores and tables (sixdof.trackers, sixdof.protocols, sixdof.tracking, sixdof.tables, docs/tracking.md).
     properties:
       iterations: {type: integer, minimum: 1, default: 3, description: Network iterations per frame of the deep trackers (the authors' test loop uses 3).}
       reset_every: {type: integer, minimum: 1, default: 15, description: Frames between resets to the ground truth (occlusion and interaction).}

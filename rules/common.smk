@@ -6,9 +6,9 @@ from snakemake.utils import validate
 from sixdof.formats import SCHEMA_DIR
 from sixdof.objects import read_objects_sheet, select_objects
 from sixdof.hashing import config_hash, derive_seed
-from sixdof.plan import (DATASET_PATTERN, MODEL_PATTERN, dataset_name, dataset_spec, datasets_of, model_dir,
-                         model_plan, parse_dataset_name, release_sequences, session_names, tracker_plan,
-                         tracker_settings, trained_models)
+from sixdof.plan import (DATASET_PATTERN, MODEL_PATTERN, dataset_name, dataset_spec, datasets_of, forest_dir,
+                         forest_settings, model_dir, model_plan, parse_dataset_name, release_sequences,
+                         session_names, tracker_plan, tracker_settings, trained_models)
 
 
 validate(config, str(SCHEMA_DIR / "config.schema.yaml"))
@@ -159,11 +159,16 @@ wildcard_constraints:
 
 
 def tracker_model(wildcards):
-    """The model directory a deep tracker uses for this object (none for the other trackers)."""
+    """The model directory a tracker uses for this object: a deep model, or the Tan et al. forest
+    (rule train_forest); none for the other trackers."""
     entry = TRACKERS[wildcards.tracker]
     if wildcards.object not in entry["objects"]:
         raise ValueError(f"tracker {wildcards.tracker!r} does not track {wildcards.object!r}")
-    return [model_dir(MODEL_PLAN, entry["models"][wildcards.object])] if entry["kind"] == "deep" else []
+    if entry["kind"] == "deep":
+        return [model_dir(MODEL_PLAN, entry["models"][wildcards.object])]
+    if entry["kind"] == "tan2015":
+        return [forest_dir(entry["models"][wildcards.object])]
+    return []
 
 
 def sequence_stores(wildcards):

@@ -15,7 +15,6 @@ rule track:
     params:
         entry=lambda wc: TRACKERS[wc.tracker],
         evaluate=lambda wc: tracker_settings(TRACKERS[wc.tracker], config["evaluate"]),
-        seed=lambda wc: object_seed(f"track:{wc.tracker}:{wc.object}"),
     log:
         "logs/track/{tracker}/{object}.log",
     benchmark:

@@ -50,9 +50,36 @@ rule models_report:
         "../workflow_scripts/models_report.py"
 
 
+rule train_forest:
+    """The Tan et al. 2015 tracker's forest of one object: fitted on rendered perturbations, saved
+    as plain arrays (sixdof.trackers.tan2015); the tracking jobs load it."""
+    input:
+        mesh=object_mesh,
+        info="results/objects/{object}/model_info.json",
+    output:
+        directory("results/forests/tan2015_{object}"),
+    params:
+        tan2015=forest_settings(config["evaluate"]),
+        seed=lambda wc: object_seed(f"track:tan2015:{wc.object}"),
+    log:
+        "logs/train/tan2015_{object}.log",
+    benchmark:
+        "benchmarks/train/tan2015_{object}.tsv"
+    priority: 10
+    threads: config["evaluate"]["threads"]
+    resources:
+        mem_mb=3000,
+        runtime=30,
+    conda:
+        "../envs/sixdof.yaml"
+    script:
+        "../workflow_scripts/train_forest.py"
+
+
 rule train:
     input:
         expand("results/models/{model}", model=trained_models(MODEL_PLAN)),
+        expand("results/forests/tan2015_{object}", object=BENCHMARK_OBJECTS if config["evaluate"]["tan2015"]["enabled"] else []),
         "results/reports/models.md",
 
 

@@ -105,7 +105,7 @@ def main():
     from sixdof.sequences import open_sequence
     from sixdof.trackers import StaticTracker
     from sixdof.trackers.render_compare import DeepTracker, ICPTracker
-    from sixdof.trackers.tan2015 import RandomForestTracker
+    from sixdof.trackers.tan2015 import RandomForestTracker, train_forest
 
     torch.set_num_threads(a.threads)
     seq = open_sequence(f"results/sequences/{a.object}/{a.sequence}.zarr")
@@ -117,10 +117,13 @@ def main():
     R = out["trackers"]
     R["static"] = timed(StaticTracker(), frames, gt, valid)
     R["icp"] = timed(ICPTracker(mesh, width), frames, gt, valid)
-    t0 = time.perf_counter()
-    rf = RandomForestTracker(mesh, width, threads=1)  # as in the run: joblib's threads cost more than one row's prediction
-    out["tan2015_training_s"] = time.perf_counter() - t0
-    R["tan2015"] = timed(rf, frames, gt, valid)
+    forest = Path(f"results/forests/tan2015_{a.object}")
+    if not forest.is_dir():  # the run's forest (rule train_forest), else one trained here the same way
+        t0 = time.perf_counter()
+        forest = Path(tempfile.mkdtemp()) / "forest"
+        train_forest(forest, mesh, width, threads=1)
+        out["tan2015_training_s"] = time.perf_counter() - t0
+    R["tan2015"] = timed(RandomForestTracker(forest, mesh, width), frames, gt, valid)
     for m in a.models:
         d = Path(f"results/models/{m}")
         if d.is_dir():
@@ -138,7 +141,8 @@ def main():
     print(f"{'tracker':52s} {'ms/frame':>9s} {'fps':>7s}")
     for k, v in R.items():
         print(f"{k:52s} {v['median_ms']:9.1f} {v['fps']:7.1f}")
-    print(f"Tan et al. forest training: {out['tan2015_training_s']:.1f} s")
+    if "tan2015_training_s" in out:
+        print(f"Tan et al. forest training: {out['tan2015_training_s']:.1f} s")
     if "deep_ms_per_iteration" in out:
         print("deep tracker, ms per iteration:", ", ".join(f"{k} {v:.2f}" for k, v in out["deep_ms_per_iteration"].items()))
 

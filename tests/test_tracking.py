@@ -166,13 +166,15 @@ def test_deep_tracker_sees_what_training_pairs_show(data_dir, tmp_path):
     assert tracker.metadata()["iterations"] == 2 and tracker.metadata()["objects"] == ["lego"]
 
 
-def test_random_forest_tracker_follows_a_rendered_object(data_dir):
-    from sixdof.trackers.tan2015 import RandomForestTracker
+def test_random_forest_tracker_follows_a_rendered_object(data_dir, tmp_path):
+    from sixdof.trackers.tan2015 import RandomForestTracker, train_forest
 
     mesh = data_dir / "objects/dog/model.ply"
     gt = slow_motion(12)
     fr = rendered_frames(mesh, gt, CAM)
-    tracker = RandomForestTracker(mesh, 0.187, n_train=1500, n_trees=20, threads=2)
+    meta = train_forest(tmp_path / "forest", mesh, 0.187, n_train=1500, n_trees=20, threads=2)
+    assert meta["trees"] == 20 and meta["train_mse"] < 0.2
+    tracker = RandomForestTracker(tmp_path / "forest", mesh, 0.187)
     out = run_protocol(tracker, fr, gt, np.ones(12, bool), "no_reset")
     _, mm, deg = tracking_errors(out["pose"], gt, np.ones(12, bool), out["reset"])
     static = run_protocol(StaticTracker(), fr, gt, np.ones(12, bool), "no_reset")
@@ -205,17 +207,43 @@ def test_prediction_files_round_trip_and_export(tmp_path):
         read_predictions(tmp_path / "other.parquet")
 
 
-def test_a_tracker_lost_behind_the_camera_keeps_its_estimate(data_dir):
+def test_saved_forest_predicts_as_scikit_learn_and_loads_without_pickle(tmp_path, rng):
+    """The forest's arrays (sixdof.trackers.tan2015) reproduce scikit-learn's own prediction,
+    and a file that is not a forest is refused by name."""
+    from sklearn.ensemble import RandomForestRegressor
+
+    from sixdof.trackers.tan2015 import forest_arrays, load_forest, predict_forest
+
+    X = rng.normal(size=(400, 30)).astype(np.float32)
+    Y = np.column_stack([np.sin(X[:, k]) + 0.1 * X[:, k + 1] for k in range(6)])
+    f = RandomForestRegressor(n_estimators=7, min_samples_leaf=3, max_features=0.3, random_state=0).fit(X, Y)
+    arrays = forest_arrays(f)
+    Xt = rng.normal(size=(200, 30)).astype(np.float32)
+    assert np.allclose(predict_forest(arrays, Xt), f.predict(Xt), atol=1e-12)
+    d = tmp_path / "forest"
+    d.mkdir()
+    np.savez(d / "forest.npz", **arrays)
+    (d / "model.json").write_text('{"format": "sixdof-forest", "features": 30}')
+    back, _ = load_forest(d)
+    assert np.allclose(predict_forest(back, Xt), f.predict(Xt), atol=1e-12)
+    with open(d / "forest.npz", "wb") as fh:  # a pickled object array under the forest's name
+        np.save(fh, np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    with pytest.raises(ValueError, match="forest.npz: not a readable forest"):
+        load_forest(d)
+
+
+def test_a_tracker_lost_behind_the_camera_keeps_its_estimate(data_dir, tmp_path):
     """An estimate that ran off behind the camera cannot be rendered or cropped: the tracker keeps
     it (and the protocol's failure rule resets it) instead of ending the tracking job."""
     from sixdof.trackers.render_compare import ICPTracker
-    from sixdof.trackers.tan2015 import RandomForestTracker
+    from sixdof.trackers.tan2015 import RandomForestTracker, train_forest
 
     gt = slow_motion(3)
     fr = rendered_frames(data_dir / "objects/dog/model.ply", gt, CAM)
     lost = gt[0].copy()
     lost[2, 3] = -0.27
+    train_forest(tmp_path / "f", data_dir / "objects/dog/model.ply", 0.187, n_train=64, n_trees=2)
     for tracker in (ICPTracker(data_dir / "objects/dog/model.ply", 0.187),
-                    RandomForestTracker(data_dir / "objects/dog/model.ply", 0.187, n_train=64, n_trees=2)):
+                    RandomForestTracker(tmp_path / "f", data_dir / "objects/dog/model.ply", 0.187)):
         tracker.reset(fr[0], lost)
         assert np.array_equal(tracker.track(fr[1]), lost)

@@ -34,6 +34,8 @@ def test_dry_run_default_and_paper(workdir):
     # generic is the committed pretrained model (train.init: pretrained), not trained by the run
     assert default["synthesize"] == 9 + 3 + 3 and default["train_model"] == 3 + 1 + 3 + 3 + 3
     assert default["models_report"] == 1
+    # the Tan et al. 2015 forests: one per benchmark object, trained by their own rule
+    assert default["train_forest"] == 3 and paper["train_forest"] == 11
     # tracking: one job per (tracker, object): 7 Table 3 trackers and 2 sanity ones on 3 objects,
     # 3 sweep trackers on dragon; one score file per tracker
     assert default["track"] == 9 * 3 + 3 and default["score_tracker"] == 9 + 3

@@ -5,4 +5,4 @@ with log_to(snakemake.log[0]) as log:
     p = snakemake.params
     run_track_job(p.entry, snakemake.wildcards.object, list(snakemake.input.stores), list(snakemake.output),
                   snakemake.input.mesh, snakemake.input.info, p.evaluate, model_dirs=list(snakemake.input.model),
-                  seed=p.seed, threads=snakemake.threads, log=log)
+                  threads=snakemake.threads, log=log)

@@ -190,7 +190,7 @@ def tracker_plan(eval_cfg: dict, model_plan: dict, benchmark: list) -> dict:
         if role in by_role:
             entry(role, "deep", "table3", [o for o in benchmark if o in by_role[role]], by_role[role])
     if eval_cfg["tan2015"]["enabled"]:
-        entry("tan2015", "tan2015", "table3", benchmark)
+        entry("tan2015", "tan2015", "table3", benchmark, {o: f"tan2015_{o}" for o in benchmark})
     if eval_cfg["icp"]["enabled"]:
         entry("icp", "icp", "table3", benchmark)
     for name, models in sorted(by_role.items()):
@@ -211,6 +211,18 @@ def tracker_plan(eval_cfg: dict, model_plan: dict, benchmark: list) -> dict:
     return plan
 
 
+def forest_dir(model: str) -> str:
+    """Where the Tan et al. 2015 forest ``tan2015_<object>`` of :func:`tracker_plan` is saved
+    (rule ``train_forest``)."""
+    return f"results/forests/{model}"
+
+
+def forest_settings(eval_cfg: dict) -> dict:
+    """The ``evaluate.tan2015`` settings a forest's training depends on (the rest, ``enabled``
+    and ``iterations``, are the tracker's)."""
+    return {k: v for k, v in eval_cfg["tan2015"].items() if k not in ("enabled", "iterations")}
+
+
 def tracker_settings(entry: dict, eval_cfg: dict) -> dict:
     """The part of the ``evaluate`` config one tracker's jobs depend on (their Snakemake params:
     adding a tracker or changing another's settings must not rerun this one): the protocol
@@ -218,6 +230,8 @@ def tracker_settings(entry: dict, eval_cfg: dict) -> dict:
     out = {"reset_every": eval_cfg["reset_every"], "failure": dict(eval_cfg["failure"])}
     if entry["kind"] == "deep":
         out.update(iterations=eval_cfg["iterations"], device=eval_cfg["device"])
-    elif entry["kind"] in ("icp", "tan2015"):
-        out[entry["kind"]] = dict(eval_cfg[entry["kind"]])
+    elif entry["kind"] == "icp":
+        out["icp"] = dict(eval_cfg["icp"])
+    elif entry["kind"] == "tan2015":  # the forest's own settings are its model's (rule train_forest)
+        out["tan2015"] = {"iterations": eval_cfg["tan2015"]["iterations"]}
     return out

@@ -15,9 +15,9 @@ from .sequences import open_sequence
 from .trackers.base import BUILTIN, Tracker, load_tracker
 
 
-def make_tracker(entry: dict, obj: str, mesh_path, width_m: float, eval_cfg: dict, model_dir=None,
-                 seed: int = 0, threads: int = 1) -> Tracker:
-    """The tracker of one :func:`sixdof.plan.tracker_plan` entry for object ``obj``."""
+def make_tracker(entry: dict, obj: str, mesh_path, width_m: float, eval_cfg: dict, model_dir=None) -> Tracker:
+    """The tracker of one :func:`sixdof.plan.tracker_plan` entry for object ``obj``; ``model_dir``:
+    its trained model (a deep model, or the Tan et al. forest), made by a training rule."""
     kind = entry["kind"]
     if kind == "deep":
         from .trackers.render_compare import DeepTracker
@@ -34,10 +34,7 @@ def make_tracker(entry: dict, obj: str, mesh_path, width_m: float, eval_cfg: dic
     if kind == "tan2015":
         from .trackers.tan2015 import RandomForestTracker
 
-        c = eval_cfg["tan2015"]
-        return RandomForestTracker(mesh_path, width_m, grid=c["grid"], crop_px=c["crop_px"], iterations=c["iterations"],
-                                   dt_m=mm_to_m(c["dt_mm"]), dr_deg=c["dr_deg"], n_train=c["n_train"],
-                                   n_trees=c["n_trees"], seed=seed, threads=threads)
+        return RandomForestTracker(model_dir, mesh_path, width_m, iterations=eval_cfg["tan2015"]["iterations"])
     if kind in BUILTIN:
         return BUILTIN[kind]()
     if kind == "custom":
@@ -72,14 +69,13 @@ def track_sequences(tracker: Tracker, stores, out_paths, eval_cfg: dict, log=Non
 
 
 def run_track_job(entry: dict, obj: str, stores, out_paths, mesh_path, info_json, eval_cfg: dict,
-                  model_dirs=(), seed: int = 0, threads: int = 1, log=None) -> list:
+                  model_dirs=(), threads: int = 1, log=None) -> list:
     """The ``track`` job: build the tracker of ``entry`` for ``obj`` and run it on its sequences."""
     import torch
 
     torch.set_num_threads(threads)
     width_m = read_json(info_json)["width_m"]
-    tracker = make_tracker(entry, obj, mesh_path, width_m, eval_cfg, model_dir=model_dirs[0] if model_dirs else None,
-                           seed=seed, threads=threads)
+    tracker = make_tracker(entry, obj, mesh_path, width_m, eval_cfg, model_dir=model_dirs[0] if model_dirs else None)
     return track_sequences(tracker, stores, out_paths, eval_cfg, log=log)
 
 

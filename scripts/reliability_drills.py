@@ -176,7 +176,9 @@ def disk_full(cwd: Path, configs, ref: Path, size_kb: int) -> dict:
         left = sorted(str(p.relative_to(mnt)) for p in mnt.rglob("*"))
         others = [str(p) for p in (cwd / f"results/markers/{obj}/{seq}.npz", cwd / f"results/markers/{obj}/{seq}.png")
                   if p.exists()]
+        error = next((ln.strip() for ln in reversed(text.splitlines()) if "No space left" in ln), "")
         res = {"ran": True, "sequence": f"{obj}/{seq}", "tmpfs_kb": size_kb, "job_failed": proc.returncode != 0,
+               "error": error,
                "no_space_in_log": "No space left on device" in text or "ENOSPC" in text,
                "left_on_tmpfs": [x for x in left if x != obj], "other_outputs_left": others}
     finally:

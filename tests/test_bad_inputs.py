@@ -613,3 +613,29 @@ def test_a_depth_camera_mounted_upside_down_is_accepted(raw, tmp_path):
     json_edit(lambda c: c.update(T_depth_to_color=T.tolist(), timestamp_tick_s=1e-7))(d / KC)
     c = kinect.read_calibration(d / KC)
     assert np.allclose(c.T_depth_to_color, T) and c.tick_s == 1e-7
+
+
+def test_a_full_disk_while_packaging_leaves_no_store(tmp_path, rng, monkeypatch):
+    """The disk fills in the middle of a store (the real drill mounts a small tmpfs:
+    scripts/reliability_drills.py, disk_full): the writer raises an OSError that names the store
+    and the array it could not write, and leaves neither the store nor its temporary folder."""
+    import errno
+
+    import zarr.storage._local as local
+
+    real, calls = local._put, {"n": 0}
+
+    def put(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] > 6:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(local, "_put", put)
+    n = 40
+    out = tmp_path / "lego" / "stability_near_1.zarr"
+    with pytest.raises(OSError, match=rf"{re.escape(str(out))}: cannot write .*No space left on device.*removed"):
+        write_sequence(out, rng.integers(0, 255, (n, 120, 160, 3), dtype=np.uint8),
+                       rng.integers(0, 3000, (n, 120, 160), dtype=np.uint16), np.tile(np.eye(4), (n, 1, 1)),
+                       np.ones(n, bool), np.arange(n) / 30.0, INTR, frames_per_shard=4)
+    assert calls["n"] > 6 and list((tmp_path / "lego").iterdir()) == []

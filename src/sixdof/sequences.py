@@ -138,9 +138,19 @@ class SequenceWriter:
             return
         sl = slice(self._flushed, self._flushed + k)
         for name, arr in self.arrays.items():
-            arr[sl] = np.stack(self._buf[name])
+            self._write(f"{name}[{sl.start}:{sl.stop}]", arr, sl, np.stack(self._buf[name]))
             self._buf[name] = []
         self._flushed += k
+
+    def _write(self, what: str, arr, index, data) -> None:
+        """``arr[index] = data``; a failed write (disk full, quota, I/O error) removes the partial
+        store and raises an ``OSError`` that names the store and what could not be written."""
+        try:
+            arr[index] = data
+        except OSError as exc:
+            self.abort()
+            raise OSError(exc.errno, f"{self.path}: cannot write {what} ({exc.strerror}); "
+                                     f"the partial store was removed") from None
 
     def close(self) -> Path:
         if self._done:
@@ -160,10 +170,15 @@ class SequenceWriter:
             raise ValueError(f"{self.path}: timestamps are not strictly increasing")
         small = {"poses": poses, "valid": valid, "timestamps": times}
         for name, data in small.items():
-            a = self.group.create_array(name, shape=data.shape, dtype=data.dtype, chunks=data.shape,
-                                        compressors=_compressor(), fill_value=0,
-                                        config={"write_empty_chunks": True})  # every chunk on disk: checkable
-            a[...] = data
+            try:
+                a = self.group.create_array(name, shape=data.shape, dtype=data.dtype, chunks=data.shape,
+                                            compressors=_compressor(), fill_value=0,
+                                            config={"write_empty_chunks": True})  # every chunk on disk: checkable
+            except OSError as exc:
+                self.abort()
+                raise OSError(exc.errno, f"{self.path}: cannot write {name} ({exc.strerror}); "
+                                         f"the partial store was removed") from None
+            self._write(name, a, Ellipsis, data)
         attrs = {
             "format": FORMAT_NAME, "format_version": FORMAT_VERSION,
             "object": "", "sequence": "", "scenario": "", "params": {}, "fps": 30.0,
@@ -173,7 +188,12 @@ class SequenceWriter:
             "extra_arrays": sorted(self.extra_spec),
             "complete": True,
         }
-        self.group.attrs.update(json.loads(json.dumps(attrs)))
+        try:
+            self.group.attrs.update(json.loads(json.dumps(attrs)))
+        except OSError as exc:
+            self.abort()
+            raise OSError(exc.errno, f"{self.path}: cannot write the store's attributes ({exc.strerror}); "
+                                     f"the partial store was removed") from None
         self._done = True
         self._ctx.__exit__(None, None, None)
         return self.path

@@ -2,7 +2,7 @@
 """Read and write throughput of a packaged zarr sequence against the naive PNG-folder layout
 (the authors' release layout), measured in the same run on the same frames; and the release
 export (``sixdof.exchange.export_release``: shard reads, PNGs encoded by --threads threads at
-compression 1) against the naive export (frame by frame, one atomic PNG write at a time,
+compression 1, zlib run-length strategy) against the naive export (frame by frame, one atomic PNG write at a time,
 OpenCV's default compression 3), which also writes the PNG folder the read test uses.
 
     .venv/bin/python scripts/benchmark_sequences.py results/sequences/dog/interaction_hard.zarr
@@ -75,25 +75,32 @@ def main() -> None:
         png_dir = tmp / "png0"
         res["png_bytes"] = du(png_dir)
         res["export_png_bytes"] = sum(du(p) for p in (tmp / "export0").iterdir() if p.is_dir())
-        t_z, t_p = [], []
+        t_z, t_p, t_b = [], [], []
         for _ in range(args.repeat):
             s = open_sequence(tmp / "w0.zarr")
             t0 = time.perf_counter()
             for i in range(n):
                 s.rgb(i), s.depth_mm(i)
             t_z.append(time.perf_counter() - t0)
+            s = open_sequence(tmp / "w0.zarr")
+            t0 = time.perf_counter()
+            for _block in s.blocks():  # a shard at a time: how the trackers and the exports read
+                pass
+            t_b.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
             for i in range(n):
                 cv2.imread(str(png_dir / f"{i}.png"), cv2.IMREAD_COLOR)
                 cv2.imread(str(png_dir / f"{i}d.png"), cv2.IMREAD_UNCHANGED)
             t_p.append(time.perf_counter() - t0)
         res["zarr_read_fps"] = n / min(t_z)
+        res["zarr_block_read_fps"] = n / min(t_b)
         res["png_read_fps"] = n / min(t_p)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(res, indent=2) + "\n")
     print(f"{n} frames of {res['image'][1]}x{res['image'][0]}")
     print(f"{'':10s} {'write fps':>10s} {'read fps':>10s} {'MiB':>8s}")
     print(f"{'zarr':10s} {res['zarr_write_fps']:10.1f} {res['zarr_read_fps']:10.1f} {res['zarr_bytes'] / 2**20:8.1f}")
+    print(f"{'zarr block':10s} {'':10s} {res['zarr_block_read_fps']:10.1f}")
     print(f"{'PNG folder':10s} {res['png_write_fps']:10.1f} {res['png_read_fps']:10.1f} {res['png_bytes'] / 2**20:8.1f}")
     print(f"release export: naive {res['export_naive_fps']:.1f} frames/s, ours {res['export_fps']:.1f} frames/s "
           f"({args.threads} threads): {res['export_speedup']:.2f}x; {res['export_png_bytes'] / 2**20:.1f} MiB")

@@ -44,3 +44,27 @@ def test_rotation_error_never_nan_with_round_off(rng):
     R = Rotation.random(50, rng=rng).as_matrix()
     noisy = R + rng.normal(scale=1e-12, size=R.shape)
     assert np.all(np.isfinite(metrics.rotation_angle_between(R, noisy)))
+
+
+def test_lost_frames_score_infinite_and_frames_before_the_start_are_not_scored():
+    """NaN poses from the first valid ground truth on are lost (+inf error and jitter, kept);
+    NaN poses before it are frames no protocol started the tracker on (not scored)."""
+    from sixdof.metrics import jitter, lost_frames, tracking_errors
+
+    n = 30
+    gt = np.tile(np.eye(4), (n, 1, 1))
+    gt[:, 0, 3] = np.arange(n) * 0.001
+    valid = np.ones(n, bool)
+    valid[:3] = False
+    pred = gt.copy()
+    pred[:3] = np.nan                      # before the first valid ground truth
+    pred[10] = np.nan                      # lost
+    pred[25:27] = np.nan                   # lost
+    lost = lost_frames(pred, valid)
+    assert np.nonzero(lost)[0].tolist() == [10, 25, 26]
+    i, mm, deg = tracking_errors(pred, gt, valid, np.zeros(n, bool))
+    assert i.tolist() == list(range(3, n))
+    assert np.isinf(mm[np.isin(i, [10, 25, 26])]).all() and np.allclose(mm[~np.isin(i, [10, 25, 26])], 0.0)
+    j, jmm, _ = jitter(pred, skip_until=20, lost=lost)
+    assert j.tolist() == list(range(21, n)) and np.nonzero(np.isinf(jmm))[0].tolist() == [4, 5, 6]   # frames 25-27
+    assert np.allclose(jmm[np.isfinite(jmm)], 1.0)

@@ -96,7 +96,7 @@ def export_release(store, out_root, mesh_path=None, threads: int = 1) -> Path:
     """Write a packaged sequence in the release layout under ``out_root``. Invalid frames get an
     identity pose in ``poses.npy`` and are listed in ``meta_data.json``. Frames are read a shard
     at a time and their PNGs encoded by ``threads`` threads (:class:`sixdof.images.PngFolderWriter`,
-    compression level 1); the folder is written atomically."""
+    compression level 1, run-length strategy); the folder is written atomically."""
     seq = open_sequence(store)
     obj, name = seq.object, seq.name
     out = Path(out_root) / f"{obj}_{name}"

@@ -18,11 +18,14 @@ def write_png(path, img, rgb: bool = True, compression: int = 3) -> None:
     atomic.write_bytes(path, data)
 
 
-def encode_png(img, rgb: bool = True, compression: int = 3) -> bytes:
-    """PNG bytes of ``img`` (see :func:`write_png`)."""
+def encode_png(img, rgb: bool = True, compression: int = 3, rle: bool = False) -> bytes:
+    """PNG bytes of ``img`` (see :func:`write_png`). ``rle``: zlib's run-length strategy (after
+    PNG's row filters): on the frames of a sequence, a quarter faster than the default strategy at
+    level 1 and smaller than it at level 3 (scripts/benchmark_sequences.py)."""
+    strategy = cv2.IMWRITE_PNG_STRATEGY_RLE if rle else cv2.IMWRITE_PNG_STRATEGY_DEFAULT
     if rgb and img.ndim == 3:
         img = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
-    ok, buf = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, compression])
+    ok, buf = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, compression, cv2.IMWRITE_PNG_STRATEGY, strategy])
     if not ok:
         raise ValueError(f"cannot encode a {img.dtype} {img.shape} image as PNG")
     return buf.tobytes()
@@ -34,16 +37,16 @@ class PngFolderWriter:
     order given. Use as a context manager; leaving it waits for every file and raises the first
     error."""
 
-    def __init__(self, threads: int = 2, compression: int = 1):
+    def __init__(self, threads: int = 2, compression: int = 1, rle: bool = True):
         from concurrent.futures import ThreadPoolExecutor
 
-        self.compression = int(compression)
+        self.compression, self.rle = int(compression), bool(rle)
         self.pool = ThreadPoolExecutor(max(1, int(threads)))
         self.futures = []
 
     def _write(self, path, img, rgb):
         with open(path, "wb") as fh:
-            fh.write(encode_png(img, rgb, self.compression))
+            fh.write(encode_png(img, rgb, self.compression, self.rle))
 
     def put(self, path, img, rgb: bool = True) -> None:
         self.futures.append(self.pool.submit(self._write, path, np.ascontiguousarray(img), rgb))

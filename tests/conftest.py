@@ -20,6 +20,23 @@ def simulator_config(color_size, pivot_s: float) -> dict:
             "depth_target_distances_m": [0.7, 1.4]}
 
 
+def small_sequence(path, rng, n: int = 6):
+    """A small store of random frames (160 x 120), lego/occlusion_h_30, frame 2 without ground
+    truth: the sequence the exchange and bad-input tests export and import."""
+    from sixdof import geometry as g
+    from sixdof.camera import Intrinsics
+    from sixdof.sequences import write_sequence
+
+    rgb = rng.integers(0, 256, size=(n, 120, 160, 3), dtype=np.uint8)
+    depth = rng.integers(0, 3000, size=(n, 120, 160), dtype=np.uint16)
+    poses = np.stack([g.pose_from_euler(rng.normal(size=3), [0.01 * i, 0.0, 0.6]) for i in range(n)])
+    valid = np.ones(n, bool)
+    valid[2] = False
+    return write_sequence(path, rgb, depth, poses, valid, np.arange(n) / 30.0, Intrinsics(300.0, 300.0, 79.5, 59.5, 160, 120),
+                          attrs={"object": "lego", "sequence": "occlusion_h_30", "scenario": "occlusion",
+                                 "params": {"occlusion_percent": 30}})
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

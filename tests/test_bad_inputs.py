@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import ROOT, run_snakemake, simulator_config, workflow_copy
+from conftest import ROOT, run_snakemake, simulator_config, small_sequence, workflow_copy
 from sixdof import capture, kinect, meshes, simulate, vicon
 from sixdof import geometry as g
 from sixdof.camera import Intrinsics
@@ -310,16 +310,7 @@ INTR = Intrinsics(300.0, 300.0, 79.5, 59.5, 160, 120)
 
 @pytest.fixture
 def release(tmp_path, rng):
-    n = 6
-    rgb = rng.integers(0, 256, size=(n, 120, 160, 3), dtype=np.uint8)
-    depth = rng.integers(0, 3000, size=(n, 120, 160), dtype=np.uint16)
-    poses = np.stack([g.pose_from_euler(rng.normal(size=3), [0.01 * i, 0.0, 0.6]) for i in range(n)])
-    valid = np.ones(n, bool)
-    valid[2] = False
-    store = write_sequence(tmp_path / "src.zarr", rgb, depth, poses, valid, np.arange(n) / 30.0, INTR,
-                           attrs={"object": "lego", "sequence": "occlusion_h_30", "scenario": "occlusion",
-                                  "params": {"occlusion_percent": 30}})
-    return export_release(store, tmp_path / "release")
+    return export_release(small_sequence(tmp_path / "src.zarr", rng), tmp_path / "release")
 
 
 def _npy_edit(fn):

@@ -4,25 +4,17 @@ import json
 import numpy as np
 import pytest
 
-from sixdof import geometry as g
+from conftest import small_sequence
 from sixdof.camera import Intrinsics
 from sixdof.exchange import ExchangeFormatError, export_bop, export_release, import_release, read_bop_scene, read_pose_csv
-from sixdof.sequences import open_sequence, write_sequence
+from sixdof.sequences import open_sequence
 
 INTR = Intrinsics(300.0, 300.0, 79.5, 59.5, 160, 120)
 
 
 @pytest.fixture
 def store(tmp_path, rng):
-    n = 6
-    rgb = rng.integers(0, 256, size=(n, 120, 160, 3), dtype=np.uint8)
-    depth = rng.integers(0, 3000, size=(n, 120, 160), dtype=np.uint16)
-    poses = np.stack([g.pose_from_euler(rng.normal(size=3), [0.01 * i, 0.0, 0.6]) for i in range(n)])
-    valid = np.ones(n, bool)
-    valid[2] = False
-    return write_sequence(tmp_path / "lego" / "occlusion_h_30.zarr", rgb, depth, poses, valid, np.arange(n) / 30.0, INTR,
-                          attrs={"object": "lego", "sequence": "occlusion_h_30", "scenario": "occlusion",
-                                 "params": {"occlusion_percent": 30}})
+    return small_sequence(tmp_path / "lego" / "occlusion_h_30.zarr", rng)
 
 
 def test_release_round_trip(store, tmp_path, data_dir):

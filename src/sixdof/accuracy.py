@@ -10,7 +10,7 @@ import pandas as pd
 
 from . import atomic
 from .formats import read_json
-from .geometry import inverse, m_to_mm, mm_to_m
+from .geometry import inverse, m_to_mm, mm_to_m, s_to_ms
 from .ground_truth import read_poses
 from .metrics import pose_errors
 from .scenarios import parse_sequence
@@ -34,7 +34,7 @@ def accuracy_report(truth_root, sync_json, kinect_json, pivot_json, depth_json, 
         rows.append({"quantity": quantity, "scope": scope, "value": float(value), "unit": unit,
                      "target": target, "met": None if target is None else bool(value <= target)})
 
-    add("time offset error", "rig", abs(_j(sync_json)["delta_s"] - rig["delta_s"]) * 1e3, "ms", TARGETS["time_offset_ms"])
+    add("time offset error", "rig", float(s_to_ms(abs(_j(sync_json)["delta_s"] - rig["delta_s"]))), "ms", TARGETS["time_offset_ms"])
     T_true = inverse(np.array(rig["T_knt_to_kntm"]))
     t_mm, r_deg = pose_errors(np.array(_j(kinect_json)["T_kntm_to_knt"]), T_true)
     add("Kinect calibration error", "rig", t_mm, "mm", TARGETS["kinect_mm"])

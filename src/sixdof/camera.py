@@ -58,6 +58,15 @@ class Intrinsics:
         """Image shape (height, width)."""
         return (self.height, self.width)
 
+    def principal_point_problem(self, keys=("cx", "cy")) -> str | None:
+        """What is wrong with the principal point, or None: each coordinate must lie on the image,
+        :math:`-1/2 \\le c_x \\le W - 1/2` (pixel centres at integers). ``keys`` name the two
+        coordinates in the caller's file format."""
+        for key, c, size in ((keys[0], self.cx, self.width), (keys[1], self.cy, self.height)):
+            if not -0.5 <= c <= size - 0.5:
+                return f"key '{key}': principal point {c} px outside the {self.width}x{self.height} image"
+        return None
+
     def undistorted(self) -> "Intrinsics":
         return replace(self, dist=(0.0,) * 5)
 

@@ -30,7 +30,7 @@ from .calibration import (
 )
 from .camera import depth_mm_to_m, depth_to_points, normalized_rays, project
 from .formats import read_json
-from .geometry import inverse, m_to_mm, make_pose, mm_to_m, pose_from_euler, transform_points
+from .geometry import inverse, m_to_mm, make_pose, mm_to_m, pose_from_euler, s_to_ms, transform_points
 from .images import write_png
 
 log = logging.getLogger("sixdof.capture")
@@ -105,7 +105,7 @@ def ingest_session(session_dir, out_json) -> dict:
             rec.depth_mm(i)
         t = rec.times_s["color"]
         summary.update({"kinect_frames": rec.n_frames("color"), "kinect_fps": float(1.0 / np.median(np.diff(t))) if len(t) > 1 else None,
-                        "color_depth_lag_ms": float(np.median(rec.times_s["depth"] - t) * 1e3)})
+                        "color_depth_lag_ms": float(s_to_ms(np.median(rec.times_s["depth"] - t)))})
     atomic.write_json(out_json, summary)
     return summary
 

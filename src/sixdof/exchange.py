@@ -16,6 +16,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import re
 from pathlib import Path
 
 import cv2
@@ -23,8 +24,10 @@ import numpy as np
 
 from . import atomic
 from .camera import Intrinsics
-from .geometry import m_to_mm, mm_to_m, opencv_to_opengl, opengl_to_opencv
+from .formats import read_json, read_text
+from .geometry import is_pose, m_to_mm, mm_to_m, opencv_to_opengl, opengl_to_opencv
 from .images import PngFolderWriter
+from .scenarios import parse_sequence
 from .sequences import open_sequence, write_sequence
 
 
@@ -54,8 +57,6 @@ def read_pose_csv(path) -> np.ndarray:
     then one row of 16 values per frame (row-major 4x4). A row of 16 NaN (``nan``) is the "lost"
     marker of a tracker that has no pose for the frame (docs/tracking.md); any other non-finite or
     non-numeric value, or a row of another length, is rejected with its line and column."""
-    from .formats import read_text
-
     path = Path(path)
     rows = list(csv.reader(io.StringIO(read_text(path, ExchangeFormatError, "pose file"))))
     first = 1 if rows and rows[0] and not _is_number(rows[0][0]) else 0
@@ -146,8 +147,6 @@ def export_release_dataset(stores, meshes_by_object: dict, out_root, threads: in
 def _release_frame_count(seq_dir: Path) -> int:
     """Number of frames of a release folder: ``0.png .. {n-1}.png`` and ``0d.png .. {n-1}d.png``,
     both complete (a gap or a count mismatch names the first missing file)."""
-    import re
-
     idx = {"color": set(), "depth": set()}
     for f in seq_dir.iterdir():
         m = re.fullmatch(r"([0-9]+)(d?)\.png", f.name)
@@ -184,9 +183,6 @@ def read_release_folder(seq_dir) -> dict:
     given) one per frame and increasing, and an object and sequence that match the folder's name.
     Returns ``rgb, depth (mm), poses_gl (N, 4, 4), valid, timestamps_s (or None), intrinsics,
     meta, object, sequence``."""
-    from .formats import read_json
-    from .geometry import is_pose
-
     seq_dir = Path(seq_dir)
     if not seq_dir.is_dir():
         raise ExchangeFormatError(f"{seq_dir}: no such sequence folder")
@@ -194,10 +190,9 @@ def read_release_folder(seq_dir) -> dict:
     cam = read_json(cam_path, "release_camera", ExchangeFormatError, "camera description")
     intr = Intrinsics(cam["focalX"], cam["focalY"], cam["centerX"], cam["centerY"], cam["width"], cam["height"],
                       tuple(cam.get("distortion") or (0.0,) * 5))
-    for key, c, size in (("centerX", intr.cx, intr.width), ("centerY", intr.cy, intr.height)):
-        if not -0.5 <= c <= size - 0.5:
-            raise ExchangeFormatError(f"{cam_path}: key '{key}': principal point {c} px outside the "
-                                      f"{intr.width}x{intr.height} image")
+    problem = intr.principal_point_problem(("centerX", "centerY"))
+    if problem:
+        raise ExchangeFormatError(f"{cam_path}: {problem}")
     meta_path = seq_dir / "meta_data.json"
     meta = read_json(meta_path, "release_meta", ExchangeFormatError) if meta_path.is_file() else {}
     obj, _, name = seq_dir.name.partition("_")
@@ -225,7 +220,10 @@ def read_release_folder(seq_dir) -> dict:
             raise ExchangeFormatError(f"{meta_path}: key 'invalid_frames[{k}]': frame {i}, the sequence has {n} frames")
         invalid[i] = True
     poses_gl = flat.astype(np.float64).reshape(n, 4, 4)
-    for i in np.nonzero(~invalid)[0]:
+    checked = ~invalid
+    # one batched check; only a failing file is walked row by row to name the first bad row
+    ok = np.isfinite(poses_gl[checked]).all() and (not checked.any() or is_pose(poses_gl[checked], atol=1e-4))
+    for i in ([] if ok else np.nonzero(checked)[0]):
         if not np.isfinite(poses_gl[i]).all():
             raise ExchangeFormatError(f"{pose_path}: row {i}: non-finite pose values, and meta_data.json does not "
                                       f"list frame {i} in invalid_frames")
@@ -249,8 +247,6 @@ def read_release_folder(seq_dir) -> dict:
 def import_release(seq_dir, out_store, fps: float = 30.0) -> Path:
     """Package a sequence folder of the release layout (checked by :func:`read_release_folder`)
     into the zarr format; frames listed invalid get an identity pose and ``valid`` False."""
-    from .scenarios import parse_sequence
-
     seq_dir = Path(seq_dir)
     r = read_release_folder(seq_dir)
     n, valid = len(r["poses_gl"]), r["valid"]

@@ -41,6 +41,11 @@ def m_to_mm(x_m):
     return np.asarray(x_m, dtype=np.float64) * MM_PER_M
 
 
+def s_to_ms(x_s):
+    """Seconds to milliseconds: :math:`x_{ms} = 1000 x_s` (scalars or arrays)."""
+    return np.asarray(x_s, dtype=np.float64) * 1000.0
+
+
 def ms_to_s(x_ms) -> float:
     """Milliseconds to seconds (a scalar duration): :math:`x_s = x_{ms} / 1000`."""
     return float(x_ms) / 1000.0

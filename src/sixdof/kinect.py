@@ -61,10 +61,9 @@ def read_calibration(path) -> FactoryCalibration:
     d = read_json(path, "kinect_calibration", KinectFormatError, "factory calibration")
     color, depth = Intrinsics.from_dict(d["color"]), Intrinsics.from_dict(d["depth"])
     for name, intr in (("color", color), ("depth", depth)):
-        for key, c, size in (("cx", intr.cx, intr.width), ("cy", intr.cy, intr.height)):
-            if not -0.5 <= c <= size - 0.5:
-                raise KinectFormatError(f"{path}: key '{name}.{key}': principal point {c} px outside the "
-                                        f"{intr.width}x{intr.height} image")
+        problem = intr.principal_point_problem((f"{name}.cx", f"{name}.cy"))
+        if problem:
+            raise KinectFormatError(f"{path}: {problem}")
     T = np.array(d["T_depth_to_color"], dtype=np.float64)
     if not is_pose(T):
         raise KinectFormatError(f"{path}: key 'T_depth_to_color': not a rigid transform (rotation not orthonormal "

@@ -28,7 +28,8 @@ def import_release_predictions(csv_path, seq, eval_cfg: dict) -> dict:
     if len(gl) != len(seq):
         raise ExchangeFormatError(f"{csv_path}: {len(gl)} poses for a sequence of {len(seq)} frames ({seq.path})")
     finite = np.isfinite(gl).all(axis=(1, 2))  # the others are lost frames (read_pose_csv)
-    for i in np.nonzero(finite)[0]:
+    bad = finite.any() and not is_pose(gl[finite], atol=1e-4)  # batched; rows walked only to name one
+    for i in (np.nonzero(finite)[0] if bad else []):
         if not is_pose(gl[i], atol=1e-4):
             raise ExchangeFormatError(f"{csv_path}: pose of frame {i} (data row {i + 1}) is not a rigid transform "
                                       f"(row-major 4x4, metres, expected)")

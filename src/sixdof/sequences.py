@@ -26,6 +26,7 @@ its final name is always whole.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 from pathlib import Path
@@ -138,15 +139,17 @@ class SequenceWriter:
             return
         sl = slice(self._flushed, self._flushed + k)
         for name, arr in self.arrays.items():
-            self._write(f"{name}[{sl.start}:{sl.stop}]", arr, sl, np.stack(self._buf[name]))
+            with self._writing(f"{name}[{sl.start}:{sl.stop}]"):
+                arr[sl] = np.stack(self._buf[name])
             self._buf[name] = []
         self._flushed += k
 
-    def _write(self, what: str, arr, index, data) -> None:
-        """``arr[index] = data``; a failed write (disk full, quota, I/O error) removes the partial
-        store and raises an ``OSError`` that names the store and what could not be written."""
+    @contextlib.contextmanager
+    def _writing(self, what: str):
+        """Around one write: a failure (disk full, quota, I/O error) removes the partial store and
+        raises an ``OSError`` that names the store and what could not be written."""
         try:
-            arr[index] = data
+            yield
         except OSError as exc:
             self.abort()
             raise OSError(exc.errno, f"{self.path}: cannot write {what} ({exc.strerror}); "
@@ -170,15 +173,11 @@ class SequenceWriter:
             raise ValueError(f"{self.path}: timestamps are not strictly increasing")
         small = {"poses": poses, "valid": valid, "timestamps": times}
         for name, data in small.items():
-            try:
+            with self._writing(name):
                 a = self.group.create_array(name, shape=data.shape, dtype=data.dtype, chunks=data.shape,
                                             compressors=_compressor(), fill_value=0,
                                             config={"write_empty_chunks": True})  # every chunk on disk: checkable
-            except OSError as exc:
-                self.abort()
-                raise OSError(exc.errno, f"{self.path}: cannot write {name} ({exc.strerror}); "
-                                         f"the partial store was removed") from None
-            self._write(name, a, Ellipsis, data)
+                a[...] = data
         attrs = {
             "format": FORMAT_NAME, "format_version": FORMAT_VERSION,
             "object": "", "sequence": "", "scenario": "", "params": {}, "fps": 30.0,
@@ -188,12 +187,8 @@ class SequenceWriter:
             "extra_arrays": sorted(self.extra_spec),
             "complete": True,
         }
-        try:
+        with self._writing("the store's attributes"):
             self.group.attrs.update(json.loads(json.dumps(attrs)))
-        except OSError as exc:
-            self.abort()
-            raise OSError(exc.errno, f"{self.path}: cannot write the store's attributes ({exc.strerror}); "
-                                     f"the partial store was removed") from None
         self._done = True
         self._ctx.__exit__(None, None, None)
         return self.path

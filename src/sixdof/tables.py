@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .geometry import s_to_ms
 from .metrics import binned_medians, ground_truth_speed, jitter, lost_frames, tracking_errors
 
 SPEED_EDGES_MM = np.linspace(0.0, 50.0, 5)
@@ -65,7 +66,7 @@ def score_sequences(tracker: str, pred_paths, stores) -> pd.DataFrame:
         sp = parse_sequence(seq.name)
         df = frame_scores(res, seq.poses, seq.valid, sp["scenario"], sp["params"])
         tracked = ~res["reset"] & np.isfinite(res["pose"][:, 0, 0])
-        df["time_ms"] = 1000.0 * res["time_s"][df["frame"].to_numpy()] if tracked.any() else np.nan
+        df["time_ms"] = s_to_ms(res["time_s"][df["frame"].to_numpy()]) if tracked.any() else np.nan
         df.insert(0, "scenario", sp["scenario"])
         df.insert(0, "sequence", seq.name)
         df.insert(0, "object", seq.object)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from .formats import read_json
-from .geometry import mm_to_m
+from .geometry import mm_to_m, s_to_ms
 from .predictions import import_release_predictions, write_predictions
 from .protocols import protocol_for, run_protocol, sequence_frames
 from .scenarios import parse_sequence
@@ -59,7 +59,7 @@ def track_sequences(tracker: Tracker, stores, out_paths, eval_cfg: dict, log=Non
         meta = {**tracker.metadata(), "protocol": protocol, "object": seq.object, "sequence": seq.name}
         write_predictions(out, res, seq.timestamps, meta)
         tracked = ~res["reset"] & np.isfinite(res["pose"][:, 0, 0])
-        ms = 1000.0 * float(np.median(res["time_s"][tracked])) if tracked.any() else float("nan")
+        ms = float(s_to_ms(np.median(res["time_s"][tracked]))) if tracked.any() else float("nan")
         summaries.append({"sequence": seq.name, "protocol": protocol, "frames": len(seq), "ms_per_frame": ms,
                           "failures": int(res["failure"].sum())})
         if log is not None:

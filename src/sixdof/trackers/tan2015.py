@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import atomic
-from ..geometry import apply_pose_change, pose_change_between
+from ..formats import read_json
+from ..geometry import apply_pose_change, mm_to_m, pose_change_between
 from ..synth import SYNTH_CAMERA, crop_windows, decode_labels, encode_labels, sample_pose_changes, sphere_poses
 from .base import Tracker
 from .render_compare import ModelCrops, mesh_key
@@ -131,10 +132,18 @@ def train_forest(out_dir, mesh_path, width_m: float, grid: int = 20, crop_px: in
     return meta
 
 
+def run_forest_job(settings: dict, mesh_path, info_json, out_dir, seed: int, threads: int = 1) -> dict:
+    """The ``train_forest`` job: :func:`train_forest` with the ``evaluate.tan2015`` settings
+    (:func:`sixdof.plan.forest_settings`; Dt in mm there) and the object's width from its
+    ``model_info.json``."""
+    c = settings
+    return train_forest(out_dir, mesh_path, read_json(info_json)["width_m"], grid=c["grid"], crop_px=c["crop_px"],
+                        dt_m=float(mm_to_m(c["dt_mm"])), dr_deg=c["dr_deg"], n_train=c["n_train"], n_trees=c["n_trees"],
+                        seed=seed, threads=threads)
+
+
 def load_forest(model_dir) -> tuple[dict, dict]:
     """``(arrays, meta)`` of a saved forest; ``ValueError`` naming the file when it is not one."""
-    from ..formats import read_json
-
     model_dir = Path(model_dir)
     meta = read_json(model_dir / META_FILE, what="forest description")
     if meta.get("format") != "sixdof-forest":

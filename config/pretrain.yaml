@@ -5,14 +5,15 @@
 # train.init: pretrained finds it. Everything not set here (crop, sampler, Dt/Dr, network width,
 # augmentations) is config.yaml's: the fine-tuned models must share them.
 synth:
-  pairs_per_object: 30000
+  pairs_per_object: 40000
   threads: 2
 train:
   init: scratch
-  # 240k samples (3 epochs of 80k of the 162k training pairs, cosine decay): about 20 min of this
-  # machine's 2 cores (205 samples/s), 27 times what one default-run model sees
-  epochs: 3
-  max_pairs_per_epoch: 80000
+  # 1.2M samples (6 epochs of 200k of the 216k training pairs, cosine decay): about 70 min of this
+  # machine's 2 cores (about 300 samples/s), 140 times what one default-run model sees; the
+  # diagnosis of issue 15 found out-of-plane rotation still unlearnt at 240k samples
+  epochs: 6
+  max_pairs_per_epoch: 200000
   threads: 2
 models:
   specific: false

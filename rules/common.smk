@@ -171,6 +171,32 @@ def tracker_model(wildcards):
     return []
 
 
+def tracker_iterations(wildcards):
+    """The closed-loop file that fixes a deep tracker's iterations for this object
+    (evaluate.iterations: auto, rule closed_loop); none otherwise."""
+    entry = TRACKERS[wildcards.tracker]
+    if entry["kind"] != "deep" or config["evaluate"]["iterations"] != "auto":
+        return []
+    return [f"results/closed_loop/{entry['models'][wildcards.object]}/{wildcards.object}.json"]
+
+
+# every closed-loop file of the run, one per deep tracker's model and object (made by rule closed_loop)
+CLOSED_LOOPS = sorted({f"results/closed_loop/{e['models'][o]}/{o}.json" for e in TRACKERS.values()
+                       if e["kind"] == "deep" and config["evaluate"]["iterations"] == "auto" for o in e["objects"]})
+
+
+def looped_store(wildcards):
+    """The pair store of the object with the model's sampler, Dt and Dr (rule closed_loop)."""
+    d = parse_dataset_name(MODEL_PLAN[wildcards.model]["datasets"][0])
+    return f"results/synth/{dataset_name(wildcards.object, d['sampler'], d['dt_mm'], d['dr_deg'])}.zarr"
+
+
+def looped_model(wildcards):
+    if wildcards.model not in MODEL_PLAN:
+        raise ValueError(f"model {wildcards.model!r} is not in this run's plan {sorted(MODEL_PLAN)}")
+    return model_dir(MODEL_PLAN, wildcards.model)
+
+
 def sequence_stores(wildcards):
     return expand("results/sequences/{object}/{sequence}.zarr", object=wildcards.object, sequence=SEQUENCES)
 

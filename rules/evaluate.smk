@@ -6,6 +6,7 @@ rule track:
     input:
         stores=sequence_stores,
         model=tracker_model,
+        iterations=tracker_iterations,
         mesh=object_mesh,
         info="results/objects/{object}/model_info.json",
     output:

@@ -50,6 +50,34 @@ rule models_report:
         "../workflow_scripts/models_report.py"
 
 
+rule closed_loop:
+    """The deep tracker's closed loop on held-out synthetic pairs of one object, and the iterations
+    per frame it chooses (evaluate.iterations: auto; sixdof.closed_loop)."""
+    input:
+        model=looped_model,
+        store=looped_store,
+        mesh=object_mesh,
+        info="results/objects/{object}/model_info.json",
+    output:
+        "results/closed_loop/{model}/{object}.json",
+    params:
+        max_iterations=config["evaluate"]["max_iterations"],
+        pairs=config["evaluate"]["closed_loop_pairs"],
+    log:
+        "logs/train/closed_loop/{model}/{object}.log",
+    benchmark:
+        "benchmarks/train/closed_loop/{model}/{object}.tsv"
+    priority: 10
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    conda:
+        "../envs/sixdof.yaml"
+    script:
+        "../workflow_scripts/closed_loop.py"
+
+
 rule train_forest:
     """The Tan et al. 2015 tracker's forest of one object: fitted on rendered perturbations, saved
     as plain arrays (sixdof.trackers.tan2015); the tracking jobs load it."""
@@ -80,6 +108,7 @@ rule train:
     input:
         expand("results/models/{model}", model=trained_models(MODEL_PLAN)),
         expand("results/forests/tan2015_{object}", object=BENCHMARK_OBJECTS if config["evaluate"]["tan2015"]["enabled"] else []),
+        CLOSED_LOOPS,
         "results/reports/models.md",
 
 

@@ -18,6 +18,8 @@ from sixdof.formats import schema  # noqa: E402
 
 
 def _type(node: dict) -> str:
+    if "const" in node:
+        return f"`{node['const']}`"
     if "enum" in node:
         return " \\| ".join(f"`{v}`" for v in node["enum"])
     if "oneOf" in node or "anyOf" in node:

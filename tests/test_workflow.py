@@ -135,6 +135,15 @@ def test_tiny_training_jobs(tiny_run):
     assert open_pairs(workdir / "results/synth/lego-paper-dt30-dr20.zarr").attrs["n_pairs"] == 96
     assert not (workdir / "resources/checkpoints/multi").exists()    # removed once the model is saved
     assert (workdir / "benchmarks/train/multi.tsv").is_file() and (workdir / "benchmarks/synth/lego-paper-dt30-dr20.tsv").is_file()
+    # each deep tracker runs the iterations its model's closed loop on held-out pairs chose
+    from sixdof.predictions import read_predictions
+
+    for tracker, model in (("specific", "specific_lego"), ("generic", "generic"), ("sweep_dt10_dr15", "sweep_dt10_dr15_lego")):
+        loop = json.loads((workdir / f"results/closed_loop/{model}/lego.json").read_text())
+        assert [c["k"] for c in loop["curve"]] == [0, 1, 2, 3] and loop["pairs"] > 0
+        assert loop["iterations"] == 1 + int(np.argmin([c["score"] for c in loop["curve"][1:]]))
+        _, meta = read_predictions(workdir / f"results/predictions/{tracker}/lego/occlusion_0.parquet")
+        assert meta["iterations"] == loop["iterations"]
     # one more object for generic training: its pairs, and only the models that see it
     (workdir / "more.yaml").write_text("objects:\n  other: [lmo_ape, ycb_025_mug]\n")
     proc = run_snakemake(["train", "-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "more.yaml"], cwd=workdir)
@@ -146,7 +155,7 @@ def test_tiny_training_jobs(tiny_run):
     jobs = job_counts(run_snakemake(["-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "more.yaml"],
                                     cwd=workdir).stdout)
     assert jobs == {"prepare_object": 1, "gather_models_info": 1, "synthesize": 1, "train_model": 3, "models_report": 1,
-                    "track": 3, "score_tracker": 3, "tables": 1, "plots": 1, "all": 1, "total": 16}
+                    "closed_loop": 3, "track": 3, "score_tracker": 3, "tables": 1, "plots": 1, "all": 1, "total": 19}
 
 
 def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):

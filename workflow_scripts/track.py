@@ -5,4 +5,5 @@ with log_to(snakemake.log[0]) as log:
     p = snakemake.params
     run_track_job(p.entry, snakemake.wildcards.object, list(snakemake.input.stores), list(snakemake.output),
                   snakemake.input.mesh, snakemake.input.info, p.evaluate, model_dirs=list(snakemake.input.model),
+                  iterations_files=list(snakemake.input.iterations),
                   threads=snakemake.threads, log=log)

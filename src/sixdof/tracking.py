@@ -69,12 +69,22 @@ def track_sequences(tracker: Tracker, stores, out_paths, eval_cfg: dict, log=Non
 
 
 def run_track_job(entry: dict, obj: str, stores, out_paths, mesh_path, info_json, eval_cfg: dict,
-                  model_dirs=(), threads: int = 1, log=None) -> list:
-    """The ``track`` job: build the tracker of ``entry`` for ``obj`` and run it on its sequences."""
+                  model_dirs=(), iterations_files=(), threads: int = 1, log=None) -> list:
+    """The ``track`` job: build the tracker of ``entry`` for ``obj`` and run it on its sequences.
+    A deep tracker with ``iterations: auto`` takes its iterations from its closed-loop file
+    (:func:`sixdof.closed_loop.read_iterations`, rule closed_loop)."""
     import torch
 
     torch.set_num_threads(threads)
     width_m = read_json(info_json)["width_m"]
+    if entry["kind"] == "deep" and eval_cfg.get("iterations") == "auto":
+        from .closed_loop import read_iterations
+
+        if len(iterations_files) != 1:
+            raise ValueError(f"tracker {entry['name']!r}: iterations: auto needs its closed-loop file (rule closed_loop)")
+        eval_cfg = {**eval_cfg, "iterations": read_iterations(iterations_files[0])}
+        if log is not None:
+            log.info("%s: %d iterations per frame (%s)", entry["name"], eval_cfg["iterations"], iterations_files[0])
     tracker = make_tracker(entry, obj, mesh_path, width_m, eval_cfg, model_dir=model_dirs[0] if model_dirs else None)
     return track_sequences(tracker, stores, out_paths, eval_cfg, log=log)
 

@@ -28,6 +28,7 @@ import numpy as np
 import torch
 
 from . import atomic
+from .closed_loop import validation_mask
 from .hashing import config_hash
 from .networks import build
 from .synth import CHANNELS, FAR_M, open_pairs, stats_from_sums
@@ -66,13 +67,7 @@ class PairData:
         self.spec = attrs[0]["spec"]
         self.objects = sorted({a["object"] for a in attrs})
         self.mean, self.std = stats_from_sums(sum(np.asarray(a["channel_sums"]) for a in attrs))
-        self.val = []
-        for k, a in enumerate(attrs):
-            n = a["n_pairs"]
-            r = np.random.default_rng([seed, k, 7])
-            is_val = np.zeros(n, bool)
-            is_val[r.choice(n, max(1, int(round(val_fraction * n))) if n > 1 else 0, replace=False)] = True
-            self.val.append(is_val)
+        self.val = [validation_mask(a["n_pairs"], seed, k, val_fraction) for k, a in enumerate(attrs)]
         # read block: a whole shard file (or chunk, for unsharded stores)
         self.chunk = [(g["label"].shards or g["label"].chunks)[0] for g in self.groups]
 

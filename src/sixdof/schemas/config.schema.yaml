@@ -313,7 +313,12 @@ properties:
     default: {}
     description: Trackers on every sequence under the paper's protocols, scores and tables (sixdof.trackers, sixdof.protocols, sixdof.tracking, sixdof.tables, docs/tracking.md).
     properties:
-      iterations: {type: integer, minimum: 1, default: 3, description: Network iterations per frame of the deep trackers (the authors' test loop uses 3).}
+      iterations:
+        oneOf: [{type: integer, minimum: 1}, {const: auto}]
+        default: auto
+        description: "Network iterations per frame of the deep trackers: a number (the authors' test loop uses 3), or auto: per model and object, the count in 1..max_iterations with the lowest error of the tracker's closed loop on held-out synthetic pairs (rule closed_loop, sixdof.closed_loop)."
+      max_iterations: {type: integer, minimum: 1, default: 3, description: "The largest iteration count that iterations: auto considers."}
+      closed_loop_pairs: {type: integer, minimum: 1, default: 256, description: "Held-out pairs per model and object in the closed loop that chooses the iterations (iterations: auto)."}
       reset_every: {type: integer, minimum: 1, default: 15, description: Frames between resets to the ground truth (occlusion and interaction).}
       failure:
         type: object

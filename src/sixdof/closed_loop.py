@@ -29,9 +29,10 @@ from pathlib import Path
 import numpy as np
 
 from . import atomic
+from .formats import read_json
 from .geometry import apply_pose_change, m_to_mm
 from .metrics import rotation_error_deg, translation_error_m
-from .synth import DEFAULT_LIGHT, FAR_M, SYNTH_CAMERA, crop_windows, decode_labels, open_pairs, relative_depth, shade
+from .synth import FAR_M, SYNTH_CAMERA, crop_windows, decode_labels, open_pairs, rendered_image
 
 
 def validation_mask(n_pairs: int, seed: int, store_index: int, val_fraction: float) -> np.ndarray:
@@ -95,7 +96,7 @@ def run_closed_loop(model_dir, store, mesh_path, width_m: float, max_iterations:
     from .meshes import crop_mesh, load_mesh
     from .networks import for_inference
     from .render import crop_renderer
-    from .training import load_model, to_tensors
+    from .training import input_tensors, load_model
 
     net, meta = load_model(model_dir, device)
     net = for_inference(net)
@@ -103,8 +104,8 @@ def run_closed_loop(model_dir, store, mesh_path, width_m: float, max_iterations:
     init_meta = None
     if init:
         try:
-            init_meta = json.loads((Path(init) / "model.json").read_text())
-        except OSError as exc:
+            init_meta = read_json(Path(init) / "model.json")
+        except (OSError, ValueError) as exc:
             raise ValueError(f"{model_dir}: the model it was fine-tuned from, {init}, is unreadable ({exc}); "
                              "its training pairs cannot be excluded") from None
     g = open_pairs(store)
@@ -133,12 +134,11 @@ def run_closed_loop(model_dir, store, mesh_path, width_m: float, max_iterations:
     for _ in range(int(max_iterations)):
         alb, dep, _ = r.render_tiles(key, est, crops)
         z = est[:, 2, 3]
-        shift = (T_a[:, 2, 3] - z)[:, None, None]  # B's depth is stored relative to pose A's depth
+        # B's depth is stored relative to pose A's depth (clipped, so not back to metres): shift it
+        shift = (T_a[:, 2, 3] - z)[:, None, None]
         d_b = np.where(dep_b < FAR_M, np.clip(dep_b + shift, -FAR_M, FAR_M), FAR_M).astype(np.float32)
-        batch = {"rgb_a": shade(alb, dep, crops, **DEFAULT_LIGHT, srgb=srgb), "depth_a": relative_depth(dep, z[:, None, None]),
-                 "rgb_b": rgb_b, "depth_b": d_b, "label": np.zeros((len(idx), 6), np.float32),
-                 "dropout": np.zeros(len(idx), np.uint8)}
-        xa, xb, _ = to_tensors(batch, meta["mean"], meta["std"], device)
+        rgb_a, d_a = rendered_image(alb, dep, crops, z[:, None, None], srgb)
+        xa, xb = input_tensors(rgb_a, d_a, rgb_b, d_b, meta["mean"], meta["std"], device)
         with torch.inference_mode():
             y = net(xa, xb).cpu().numpy()
         d_t, rv = decode_labels(y, dt_m, np.deg2rad(dr_deg))
@@ -157,8 +157,6 @@ def run_closed_loop_job(model_dir, store, mesh_path, info_json, out_json, max_it
     """The ``closed_loop`` job: :func:`run_closed_loop` on one object, written atomically to ``out_json``."""
     import torch
 
-    from .formats import read_json
-
     torch.set_num_threads(1)
     res = run_closed_loop(model_dir, store, mesh_path, read_json(info_json)["width_m"], max_iterations, n_pairs)
     atomic.write_text(out_json, json.dumps(res, indent=2) + "\n")
@@ -171,8 +169,6 @@ def run_closed_loop_job(model_dir, store, mesh_path, info_json, out_json, max_it
 
 def read_iterations(path) -> int:
     """The chosen iteration count of a closed-loop file (:func:`run_closed_loop`)."""
-    from .formats import read_json
-
     data = read_json(path)
     k = data.get("iterations") if isinstance(data, dict) else None
     if not isinstance(k, int) or isinstance(k, bool) or k < 1:

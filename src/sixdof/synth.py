@@ -495,6 +495,14 @@ def augment_observed(rng, rgb, rel_depth, mask, crop: Intrinsics, aug: dict, bac
     return rgb, rel_depth, dropout
 
 
+def rendered_image(albedo, depth_m, crops, z_centre_m, srgb: bool):
+    """Image A of a pair, as the network sees it (training pairs, the deep tracker, its closed
+    loop): the render's albedo shaded with :data:`DEFAULT_LIGHT` and its depth relative to
+    ``z_centre_m`` (:func:`relative_depth`). One tile or a batch (``crops`` one per tile, depth
+    ``(N, S, S)``, ``z_centre_m`` broadcasting against it). Returns ``(rgb uint8, depth float32 m)``."""
+    return shade(albedo, depth_m, crops, **DEFAULT_LIGHT, srgb=srgb), relative_depth(depth_m, z_centre_m)
+
+
 # ------------------------------------------------------------------------------- pairs
 def make_pairs(renderer, key: str, width_m: float, spec: PairSpec, rng, n: int, backgrounds=None, hands=None,
                camera: Intrinsics = SYNTH_CAMERA) -> dict:
@@ -515,8 +523,8 @@ def make_pairs(renderer, key: str, width_m: float, spec: PairSpec, rng, n: int, 
            "dropout": np.zeros(n, np.uint8), "T_a": T_a.astype(np.float32), "mask_b": msk_b > 0}
     z_c = T_a[:, 2, 3]
     srgb = renderer.albedo_is_srgb(key)
-    out["rgb_a"] = shade(alb_a, dep_a, crops, **DEFAULT_LIGHT, srgb=srgb)
-    out["depth_a"] = relative_depth(dep_a, z_c[:, None, None]).astype(np.float16)
+    out["rgb_a"], depth_a = rendered_image(alb_a, dep_a, crops, z_c[:, None, None], srgb)
+    out["depth_a"] = depth_a.astype(np.float16)
     n_b = depth_normals(dep_b, crops)
     rgb_b = shade(alb_b, dep_b, crops, **random_lights(rng, n), srgb=srgb, normals=n_b)
     rel_b = relative_depth(dep_b, z_c[:, None, None])

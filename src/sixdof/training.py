@@ -151,6 +151,16 @@ class PairData:
             stop.set()  # the reader gives up its pending put within 0.1 s and ends
 
 
+def input_tensors(rgb_a, depth_a, rgb_b, depth_b, mean, std, device):
+    """The network's two normalised inputs ``(x_pred, x_obs)`` of a batch of image pairs at
+    inference (no label, no modality dropout): :func:`to_tensors` without the training fields."""
+    n = len(rgb_a)
+    batch = {"rgb_a": rgb_a, "depth_a": depth_a, "rgb_b": rgb_b, "depth_b": depth_b,
+             "label": np.zeros((n, 6), np.float32), "dropout": np.zeros(n, np.uint8)}
+    xa, xb, _ = to_tensors(batch, mean, std, device)
+    return xa, xb
+
+
 def to_tensors(batch, mean, std, device):
     """``(x_pred, x_obs, y)`` float tensors: channels (RGB in 8-bit levels, depth in relative
     metres) normalised by ``(x - mean) / std``; dropped modalities zeroed after normalisation."""

@@ -12,7 +12,7 @@ from ..camera import Intrinsics, crop_image, depth_to_points, object_crop_window
 from ..geometry import apply_pose_change, inverse, transform_points
 from ..meshes import crop_mesh, load_mesh
 from ..render import crop_renderer
-from ..synth import DEFAULT_LIGHT, decode_labels, depth_normals, relative_depth, shade
+from ..synth import decode_labels, depth_normals, relative_depth, rendered_image
 from .base import Frame, Tracker
 
 
@@ -83,17 +83,13 @@ class DeepTracker(Tracker):
         win, crop, alb, dep, _ = self.crops.render(pose, frame.intrinsics)
         rgb_b, d_b = self.crops.observed(frame, win)
         z = pose[2, 3]
-        return (shade(alb, dep, crop, **DEFAULT_LIGHT, srgb=self.crops.srgb), relative_depth(dep, z), rgb_b,
-                relative_depth(d_b, z))
+        return (*rendered_image(alb, dep, crop, z, self.crops.srgb), rgb_b, relative_depth(d_b, z))
 
     def tensors(self, a, da, b, db):
         """The network's two normalised inputs ``(x_pred, x_obs)`` for one pair of :meth:`inputs`."""
-        from ..training import to_tensors
+        from ..training import input_tensors
 
-        batch = {"rgb_a": a[None], "depth_a": da[None], "rgb_b": b[None], "depth_b": db[None],
-                 "label": np.zeros((1, 6), np.float32), "dropout": np.zeros(1, np.uint8)}
-        xa, xb, _ = to_tensors(batch, self.meta["mean"], self.meta["std"], self.device)
-        return xa, xb
+        return input_tensors(a[None], da[None], b[None], db[None], self.meta["mean"], self.meta["std"], self.device)
 
     def track(self, frame):
         import torch

@@ -262,7 +262,7 @@ properties:
           train.pretrained (fine-tuning), and the generic model is that pretrained model itself (it has
           seen no benchmark object; config/pretrain.yaml makes it). 'scratch': every model starts from
           random weights.
-      finetune_lr: {type: number, exclusiveMinimum: 0, default: 0.0003, description: Peak learning rate of the models fine-tuned from the pretrained one (train.init pretrained).}
+      finetune_lr: {type: number, exclusiveMinimum: 0, default: 0.001, description: "Peak learning rate of the models fine-tuned from the pretrained one (train.init pretrained). Chosen on held-out synthetic pairs: specific_dragon of the default run, one validation split, loss 0.117 / 0.102 / 0.093 / 0.100 at 1e-4 / 3e-4 / 1e-3 / 3e-3 (docs/training_pairs.md)."}
       pretrained: {type: string, default: data/pretrained/generic, description: "The pretrained generic model (a saved model folder) that train.init: pretrained starts from."}
       lr_schedule: {type: string, enum: [cosine, constant], default: cosine, description: "Learning rate per optimiser step: a 2 % linear warm-up then a cosine decay to 0 over all epochs, or constant (sixdof.training.learning_rate)."}
       weight_decay: {type: number, minimum: 0, default: 1.0e-6}

@@ -98,7 +98,7 @@ RELEASE_SEQUENCES = (release_sequences(config["exchange"]["release_dir"], SEQUEN
 MODEL_PLAN = model_plan(config["models"], config["synth"], config["train"], BENCHMARK_OBJECTS, OTHER_OBJECTS)
 # the train section as one training job depends on it: where a model starts and its learning rate
 # are in its plan entry, so switching train.init retrains only the models it concerns
-TRAIN_SETTINGS = {k: v for k, v in config["train"].items() if k not in ("init", "pretrained", "finetune_lr")}
+TRAIN_SETTINGS = {k: v for k, v in config["train"].items() if k not in ("init", "pretrained", "finetune_lr", "finetune_occluder")}
 DATASETS = datasets_of(MODEL_PLAN)
 # the pair store of each benchmark object at the default setting, compared with its captures
 GAP_DATASETS = [dataset_name(o, config["synth"]["sampler"], config["synth"]["dt_mm"], config["synth"]["dr_deg"])

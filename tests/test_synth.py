@@ -1,4 +1,5 @@
 """Training pairs: samplers, crops, the tile atlas, shading, statistics, the pair store."""
+import cv2
 import numpy as np
 import pytest
 import trimesh
@@ -12,9 +13,11 @@ from sixdof.synth import (
     channel_sums,
     crop_windows,
     decode_labels,
+    edge_occluder,
     encode_labels,
     kinect_depth_resolution,
     make_pairs,
+    occlude_batch,
     open_pairs,
     relative_depth,
     sample_directions,
@@ -352,3 +355,51 @@ def test_tiles_without_msaa_render_one_pass_that_matches_the_depth_pass():
 
     out = subprocess.run([sys.executable, "-c", _NO_MSAA_TILES], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0 and out.stdout.strip().endswith("ok"), out.stderr[-2000:]
+
+
+@pytest.mark.parametrize("fraction", [0.15, 0.45, 0.75])
+def test_the_edge_occluder_covers_the_asked_share_of_the_object_in_front(fraction):
+    S = 48
+    rr, cc = np.mgrid[0:S, 0:S]
+    mask = (rr - 24) ** 2 + (cc - 20) ** 2 < 14 ** 2                 # a disc of object pixels
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        rgb = np.full((S, S, 3), 100, np.uint8)
+        before = np.where(mask, 0.02 * (cc - 20) / 14, 0.3).astype(np.float32)   # a slanted object, a wall behind
+        depth = before.copy()
+        assert edge_occluder(rng, rgb, depth, mask, fraction)
+        board = depth != before
+        assert abs(board[mask].mean() - fraction) < 0.03              # the asked share of the object
+        assert (depth[board] >= -0.5).all() and (depth[board] < before[mask].min() - 0.019).all()   # in front of it all
+        # one straight edge: the board is a half-plane, so it is convex (its hull holds no other pixel)
+        hull = cv2.convexHull(np.argwhere(board)[:, ::-1].astype(np.int32))
+        inside = np.zeros((S, S), np.uint8)
+        cv2.fillConvexPoly(inside, hull, 1)
+        assert (inside.astype(bool) & ~board).sum() <= 2 * S          # up to the hull's own edge pixels
+        assert (rgb[~board] == 100).all()                             # nothing else touched
+
+
+def test_the_edge_occluder_leaves_an_empty_object_and_a_zero_share_alone():
+    rng = np.random.default_rng(0)
+    rgb, depth = np.zeros((8, 8, 3), np.uint8), np.zeros((8, 8), np.float32)
+    assert not edge_occluder(rng, rgb, depth, np.zeros((8, 8), bool), 0.5)
+    assert not edge_occluder(rng, rgb, depth, np.ones((8, 8), bool), 0.0)
+    assert not rgb.any() and not depth.any()
+
+
+def test_occlude_batch_is_deterministic_and_respects_its_probability():
+    S, n = 32, 200
+    mask = np.zeros((n, S, S), bool)
+    mask[:, 8:24, 8:24] = True
+
+    def batch():
+        return {"rgb_b": np.full((n, S, S, 3), 7, np.uint8), "depth_b": np.zeros((n, S, S), np.float16), "mask_b": mask}
+
+    b1, b2 = batch(), batch()
+    k1 = occlude_batch(np.random.default_rng(3), b1, 0.25, 0.8)
+    k2 = occlude_batch(np.random.default_rng(3), b2, 0.25, 0.8)
+    assert k1 == k2 and (b1["rgb_b"] == b2["rgb_b"]).all() and (b1["depth_b"] == b2["depth_b"]).all()
+    assert 30 <= k1 <= 70                                             # ~50 of 200
+    touched = (b1["depth_b"] < 0).any(axis=(1, 2))
+    assert touched.sum() <= k1 and b1["depth_b"].dtype == np.float16
+    assert occlude_batch(np.random.default_rng(3), batch(), 0.0, 0.8) == 0

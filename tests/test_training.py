@@ -139,8 +139,38 @@ def test_a_pretrained_plan_fine_tunes_and_uses_the_generic_model():
     for m in ("specific_a", "specific_b", "multi", "loo_a", "loo_b"):
         assert plan[m]["init"] == "data/pretrained/generic" and plan[m]["lr"] == 3e-4
     assert set(datasets_of(plan)) >= {dataset_name(o, "paper", 30, 20) for o in "abxy"}
+    assert not any("occluder" in m for m in plan.values())      # no finetune_occluder given: none
     scratch = model_plan(models, synth, {**train_cfg, "init": "scratch"}, ["a", "b"], ["x", "y"])
     assert not any("init" in m or "use" in m for m in scratch.values()) and scratch["multi"]["lr"] == 1e-3
+    occ = {"probability": 0.25, "max_fraction": 0.8}
+    plan = model_plan(models, synth, {**train_cfg, "finetune_occluder": occ}, ["a", "b"], ["x", "y"])
+    assert all(plan[m]["occluder"] == occ for m in ("specific_a", "multi", "loo_b")) and "occluder" not in plan["generic"]
+    off = model_plan(models, synth, {**train_cfg, "finetune_occluder": {**occ, "probability": 0}}, ["a", "b"], ["x", "y"])
+    assert not any("occluder" in m for m in off.values())
+
+
+def test_the_occluder_enters_the_training_hash_only_when_used():
+    from sixdof.hashing import config_hash
+    from sixdof.training import training_config
+
+    args = (["s.zarr"], [{"object": "a"}], {"architecture": "garon2018"}, 3, 64, 1e-3, 1e-6, 0.1, 0, None, "cosine")
+    base = training_config(*args)
+    assert "occluder" not in base and config_hash(training_config(*args, {"probability": 0.0, "max_fraction": 0.8})) == config_hash(base)
+    used = training_config(*args, {"probability": 0.25, "max_fraction": 0.8})
+    assert used["occluder"] == {"probability": 0.25, "max_fraction": 0.8} and config_hash(used) != config_hash(base)
+
+
+def test_fine_tuning_with_the_occluder_runs_and_is_recorded(store, tmp_path):
+    net = {"architecture": "garon2018", "width": 0.25}
+    train_model([store], tmp_path / "pre", net, epochs=1, batch_size=16, seed=0)
+    occ = {"probability": 1.0, "max_fraction": 0.8}
+    s = train_model([store], tmp_path / "ft", net, epochs=1, batch_size=16, seed=0, init_model=tmp_path / "pre",
+                    occluder=occ)
+    plain = train_model([store], tmp_path / "ft0", net, epochs=1, batch_size=16, seed=0, init_model=tmp_path / "pre")
+    _, meta = load_model(tmp_path / "ft")
+    assert meta["training"]["occluder"] == occ and s["config_hash"] != plain["config_hash"]
+    assert s["history"][0]["train_loss"] != plain["history"][0]["train_loss"]     # the inputs did change
+    assert s["best_val_loss"] == pytest.approx(s["history"][s["best_epoch"]]["val_loss"])
 
 
 def test_model_plan_and_what_a_new_object_changes():

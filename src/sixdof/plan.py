@@ -85,7 +85,8 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
     Models share per-object stores, so adding an object reruns only the models that see it.
 
     With ``train.init: pretrained``, ``specific``, ``multi`` and ``loo`` models carry
-    ``init`` = ``train.pretrained`` (they are fine-tuned from it), and ``generic`` carries
+    ``init`` = ``train.pretrained`` (they are fine-tuned from it, at ``train.finetune_lr``, with
+    ``occluder`` = ``train.finetune_occluder`` when its probability is above 0), and ``generic`` carries
     ``use`` = ``train.pretrained``: it is not trained by this run (:func:`model_dir`)."""
     s = synth_cfg
     base = (s["sampler"], s["dt_mm"], s["dr_deg"])
@@ -99,6 +100,9 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
                       "role": role, "objects": list(objects)}
         if pretrained and role in ("specific", "multi", "loo"):
             plan[name].update(init=pretrained, lr=train_cfg["finetune_lr"])
+            occluder = train_cfg.get("finetune_occluder") or {}
+            if occluder.get("probability", 0) > 0:
+                plan[name]["occluder"] = dict(occluder)
         if pretrained and role == "generic":
             plan[name]["use"] = pretrained
 

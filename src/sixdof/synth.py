@@ -452,6 +452,56 @@ def kinect_holes(rng, rel_depth, mask, cos_incidence, scale: float = 1.0) -> np.
     return out
 
 
+def edge_occluder(rng, rgb, rel_depth, mask, fraction: float, texture=None) -> bool:
+    """Cover ``fraction`` of the object's pixels ``mask`` with a straight-edged board in front of
+    it, in place: a random edge direction :math:`u = (\\cos\\theta, \\sin\\theta)`,
+    :math:`\\theta \\sim U(0, 2\\pi)`; every pixel :math:`x` with :math:`x \\cdot u \\ge q`, where
+    :math:`q` is the ``1 - fraction`` quantile of :math:`x \\cdot u` over the object's pixels, takes
+    the board: a plane :math:`U(20, 300)` mm in front of the object's nearest pixel (clipped to
+    :math:`-F`, ``FAR_M``), tilted by up to 0.5 mm per pixel, and the colour of ``texture`` (an
+    ``(S, S, 3)`` uint8 image, e.g. another pair's observation) or a flat random colour with
+    noise. The occlusion scenario's panel (:func:`sixdof.scene.panel`) covers 15-75 % of the object
+    this way; the hand sprites of the pairs cover a median 11 %. Returns whether it was pasted (an
+    object of fewer than 10 pixels is left alone)."""
+    m = np.asarray(mask, bool)
+    if m.sum() < 10 or fraction <= 0:
+        return False
+    S0, S1 = m.shape
+    theta = rng.uniform(0.0, 2.0 * np.pi)
+    rr, cc = np.mgrid[0:S0, 0:S1].astype(np.float32)
+    proj = cc * np.cos(theta) + rr * np.sin(theta)
+    q = np.quantile(proj[m], 1.0 - min(float(fraction), 1.0))
+    board = proj >= q
+    front = float(np.min(rel_depth[m]))
+    tilt = rng.uniform(-0.0005, 0.0005, 2)
+    depth = front - rng.uniform(0.02, 0.3) - np.abs(tilt).sum() * max(S0, S1) / 2 \
+        + tilt[0] * (cc - S1 / 2) + tilt[1] * (rr - S0 / 2)
+    rel_depth[board] = np.clip(depth[board], -FAR_M, FAR_M)
+    if texture is not None:
+        rgb[board] = np.asarray(texture)[board]
+    else:
+        colour = rng.uniform(0, 255, 3)
+        rgb[board] = np.clip(colour + rng.normal(0, 12, (int(board.sum()), 3)), 0, 255).astype(np.uint8)
+    return True
+
+
+def occlude_batch(rng, batch: dict, probability: float, max_fraction: float) -> int:
+    """:func:`edge_occluder` on image B of each pair of a training batch (``rgb_b``, ``depth_b``,
+    ``mask_b``), in place, with ``probability``, covering :math:`U(0, max\\_fraction)` of the object;
+    the board shows the next pair's observation or a flat colour, one or the other with equal
+    chance. Returns the number of pairs occluded."""
+    n, count = len(batch["rgb_b"]), 0
+    for i in range(n):
+        if rng.random() >= probability:
+            continue
+        texture = batch["rgb_b"][(i + 1) % n].copy() if (n > 1 and rng.random() < 0.5) else None
+        rgb, depth = batch["rgb_b"][i], batch["depth_b"][i].astype(np.float32)
+        if edge_occluder(rng, rgb, depth, batch["mask_b"][i], rng.uniform(0.0, max_fraction), texture):
+            batch["depth_b"][i] = depth
+            count += 1
+    return count
+
+
 def augment_observed(rng, rgb, rel_depth, mask, crop: Intrinsics, aug: dict, backgrounds, hands, kinect_fx: float,
                      cos_incidence=None):
     """The observation augmentations of image B, in place order: background, Kinect holes on the

@@ -31,7 +31,7 @@ from . import atomic
 from .closed_loop import validation_mask
 from .hashing import config_hash
 from .networks import build
-from .synth import CHANNELS, FAR_M, open_pairs, stats_from_sums
+from .synth import CHANNELS, FAR_M, occlude_batch, open_pairs, stats_from_sums
 
 MODEL_FORMAT = "sixdof-model"
 MODEL_FORMAT_VERSION = 1
@@ -94,7 +94,8 @@ class PairData:
         keep = self.val[k][sl] if split == "val" else ~self.val[k][sl]
         if not keep.any():
             return None
-        return {name: g[name][sl][keep] for name in ("rgb_a", "depth_a", "rgb_b", "depth_b", "label", "dropout")}
+        names = ("rgb_a", "depth_a", "rgb_b", "depth_b", "label", "dropout") + (("mask_b",) if "mask_b" in g else ())
+        return {name: g[name][sl][keep] for name in names}
 
     def batches(self, split: str, batch_size: int, rng=None, max_pairs: int | None = None, group_chunks: int = 8):
         """Yield numpy batches. ``train``: blocks in a random order, shuffled within groups of
@@ -271,14 +272,19 @@ def learning_rate(step: int, total_steps: int, lr: float, schedule: str = "cosin
 
 
 def training_config(stores, pairs, network, epochs, batch_size, lr, weight_decay, val_fraction, seed,
-                    max_pairs_per_epoch, lr_schedule) -> dict:
+                    max_pairs_per_epoch, lr_schedule, occluder=None) -> dict:
     """What a training run depends on, as hashed into its checkpoints and ``model.json``
     (``training.config_hash``): the store paths and the recipe of each store (``pairs``: object,
     n_pairs, seed, :class:`sixdof.synth.PairSpec` fields), the network with its input size, and
-    every optimisation setting."""
-    return {"stores": [str(x) for x in stores], "pairs": pairs, "network": network, "epochs": epochs,
-            "batch_size": batch_size, "lr": lr, "weight_decay": weight_decay, "val_fraction": val_fraction, "seed": seed,
-            "max_pairs_per_epoch": max_pairs_per_epoch, "lr_schedule": lr_schedule}
+    every optimisation setting. ``occluder`` (the training-time edge occluder, :func:`train_model`)
+    enters only when used, so that a run without it keeps the hash it had before the setting
+    existed (the committed pretrained model's)."""
+    cfg = {"stores": [str(x) for x in stores], "pairs": pairs, "network": network, "epochs": epochs,
+           "batch_size": batch_size, "lr": lr, "weight_decay": weight_decay, "val_fraction": val_fraction, "seed": seed,
+           "max_pairs_per_epoch": max_pairs_per_epoch, "lr_schedule": lr_schedule}
+    if occluder and occluder.get("probability", 0) > 0:
+        cfg["occluder"] = dict(occluder)
+    return cfg
 
 
 def planned_training_config(config: dict, model: str) -> dict:
@@ -302,26 +308,31 @@ def planned_training_config(config: dict, model: str) -> dict:
     network = {**m["network"], "input_px": config["synth"]["crop_px"]}
     return training_config([f"results/synth/{d}.zarr" for d in m["datasets"]], pairs, network, t["epochs"],
                            t["batch_size"], m["lr"], t["weight_decay"], t["val_fraction"],
-                           derive_seed(config["seed"], f"train:{model}"), t["max_pairs_per_epoch"], t["lr_schedule"])
+                           derive_seed(config["seed"], f"train:{model}"), t["max_pairs_per_epoch"], t["lr_schedule"],
+                           m.get("occluder"))
 
 
 def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 64, lr: float = 1e-3,
                 weight_decay: float = 1e-6, val_fraction: float = 0.1, seed: int = 0, max_pairs_per_epoch=None,
                 checkpoint_dir=None, device: str = "auto", curve_png=None, log=None, stop_after_epoch=None,
-                lr_schedule: str = "cosine", init_model=None) -> dict:
+                lr_schedule: str = "cosine", init_model=None, occluder=None) -> dict:
     """Train ``network`` (:func:`sixdof.networks.build` spec, its ``input_px`` the stores' crop size)
     on the pair ``stores``; keep the best epoch by validation loss; save it to ``out_dir``.
     ``checkpoint_dir`` holds the resumable state; ``stop_after_epoch`` ends the run early (for
     tests of resumption) without writing the model. The learning rate follows
     :func:`learning_rate` per optimiser step over ``epochs`` epochs of the steps one epoch takes.
     ``init_model``: a saved model (:func:`load_model`) of the same network to start from (fine-tuning);
-    its input normalisation is kept. Returns the training summary."""
+    its input normalisation is kept. ``occluder``: ``{"probability", "max_fraction"}`` of the
+    training-time straight-edged occluder on image B (:func:`sixdof.synth.occlude_batch`, drawn
+    from ``default_rng([seed, epoch, 1])``; validation pairs are never occluded), or None.
+    Returns the training summary."""
     dev = select_device(device)
     data = PairData(stores, val_fraction, seed)
     network = {**network, "input_px": data.crop_px}
     pairs = [{k: dict(g.attrs)[k] for k in ("object", "n_pairs", "seed", "spec")} for g in data.groups]
     config = training_config(data.paths, pairs, network, epochs, batch_size, lr, weight_decay, val_fraction, seed,
-                             max_pairs_per_epoch, lr_schedule)
+                             max_pairs_per_epoch, lr_schedule, occluder)
+    occluder = config.get("occluder")
     torch.manual_seed(seed)
     torch.use_deterministic_algorithms(True, warn_only=True)
     net = build(network).to(dev)
@@ -356,6 +367,7 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
     for epoch in range(start, epochs):
         net.train()
         rng = np.random.default_rng([seed, epoch])
+        occ_rng = np.random.default_rng([seed, epoch, 1])
         t0, total, n = time.perf_counter(), 0.0, 0
         bar = tqdm(data.batches("train", batch_size, rng, max_pairs_per_epoch), desc=f"epoch {epoch + 1}/{epochs}",
                    unit="batch", mininterval=5.0, file=None)
@@ -363,6 +375,10 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
             for group in opt.param_groups:
                 group["lr"] = learning_rate(step, total_steps, lr, lr_schedule)
             step += 1
+            if occluder:
+                if "mask_b" not in b:
+                    raise ValueError(f"train.finetune_occluder needs the object masks of pair format 2: {data.paths}")
+                occlude_batch(occ_rng, b, occluder["probability"], occluder["max_fraction"])
             xa, xb, y = to_tensors(b, mean, std, dev)
             loss = torch.nn.functional.mse_loss(net(xa, xb), y)
             opt.zero_grad(set_to_none=True)

@@ -263,6 +263,14 @@ properties:
           seen no benchmark object; config/pretrain.yaml makes it). 'scratch': every model starts from
           random weights.
       finetune_lr: {type: number, exclusiveMinimum: 0, default: 0.001, description: "Peak learning rate of the models fine-tuned from the pretrained one (train.init pretrained). Chosen on held-out synthetic pairs: specific_dragon of the default run, one validation split, loss 0.117 / 0.102 / 0.093 / 0.100 at 1e-4 / 3e-4 / 1e-3 / 3e-3 (docs/training_pairs.md)."}
+      finetune_occluder:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "The straight-edged occluder pasted on image B at fine-tuning time (sixdof.synth.occlude_batch): the pairs' hand sprites cover a median 11 % of the object and 3.5 % of pairs more than 45 %, where the occlusion scenario's panel covers 15-75 %. The pretrained generic model was made without it."
+        properties:
+          probability: {type: number, minimum: 0, maximum: 1, default: 0.25, description: Share of training pairs occluded (0 = off).}
+          max_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.8, description: "Each occluded pair loses U(0, max_fraction) of its object's pixels."}
       pretrained: {type: string, default: data/pretrained/generic, description: "The pretrained generic model (a saved model folder) that train.init: pretrained starts from."}
       lr_schedule: {type: string, enum: [cosine, constant], default: cosine, description: "Learning rate per optimiser step: a 2 % linear warm-up then a cosine decay to 0 over all epochs, or constant (sixdof.training.learning_rate)."}
       weight_decay: {type: number, minimum: 0, default: 1.0e-6}

@@ -267,9 +267,9 @@ properties:
         type: object
         additionalProperties: false
         default: {}
-        description: "The straight-edged occluder pasted on image B at fine-tuning time (sixdof.synth.occlude_batch): the pairs' hand sprites cover a median 11 % of the object and 3.5 % of pairs more than 45 %, where the occlusion scenario's panel covers 15-75 %. The pretrained generic model was made without it."
+        description: "The straight-edged occluder pasted on image B at fine-tuning time (sixdof.synth.occlude_batch): the pairs' hand sprites cover a median 11 % of the object and 3.5 % of pairs more than 45 %, where the occlusion scenario's panel covers 15-75 %. The pretrained generic model was made without it. Off by default: at probability 0.25 the default run's occlusion errors at 60-75 % halved for Ours specific, but the multi-object and leave-one-out models lost track under fast interaction motion (docs/training_pairs.md)."
         properties:
-          probability: {type: number, minimum: 0, maximum: 1, default: 0.25, description: Share of training pairs occluded (0 = off).}
+          probability: {type: number, minimum: 0, maximum: 1, default: 0.0, description: Share of training pairs occluded (0 = off).}
           max_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.8, description: "Each occluded pair loses U(0, max_fraction) of its object's pixels."}
       pretrained: {type: string, default: data/pretrained/generic, description: "The pretrained generic model (a saved model folder) that train.init: pretrained starts from."}
       lr_schedule: {type: string, enum: [cosine, constant], default: cosine, description: "Learning rate per optimiser step: a 2 % linear warm-up then a cosine decay to 0 over all epochs, or constant (sixdof.training.learning_rate)."}

@@ -494,7 +494,7 @@ def occlude_batch(rng, batch: dict, probability: float, max_fraction: float) -> 
     for i in range(n):
         if rng.random() >= probability:
             continue
-        texture = batch["rgb_b"][(i + 1) % n].copy() if (n > 1 and rng.random() < 0.5) else None
+        texture = batch["rgb_b"][(i + 1) % n] if (n > 1 and rng.random() < 0.5) else None   # another row: no alias
         rgb, depth = batch["rgb_b"][i], batch["depth_b"][i].astype(np.float32)
         if edge_occluder(rng, rgb, depth, batch["mask_b"][i], rng.uniform(0.0, max_fraction), texture):
             batch["depth_b"][i] = depth

@@ -43,7 +43,6 @@ localrules:
     gather_models_info,
     models_report,
     dataset_index,
-    score_tracker,
     tables,
     plots,
 

@@ -207,6 +207,12 @@ def external_csvs(wildcards):
                   sequence=SEQUENCES)
 
 
+def tracker_scores(trackers):
+    """The per-frame score files of these trackers, one per tracked object (rules track and
+    import_predictions score the sequences they write predictions for)."""
+    return [f"results/scores/{t}/{o}.parquet" for t in trackers for o in TRACKERS[t]["objects"]]
+
+
 def tracker_predictions(wildcards):
     """Every prediction file of one tracker, and the stores holding their ground truth."""
     objects = TRACKERS[wildcards.tracker]["objects"]

@@ -1,5 +1,6 @@
-# Stage "evaluate": every tracker on every sequence under the paper's protocols, the per-frame
-# scores, Tables 2 and 3, the plots. Trackers: sixdof.plan.tracker_plan (docs/tracking.md).
+# Stage "evaluate": every tracker on every sequence under the paper's protocols, scored in the same
+# job (per-frame scores of one tracker and object), Tables 2 and 3, the plots. Trackers:
+# sixdof.plan.tracker_plan (docs/tracking.md).
 
 
 rule track:
@@ -10,7 +11,8 @@ rule track:
         mesh=object_mesh,
         info="results/objects/{object}/model_info.json",
     output:
-        expand("results/predictions/{{tracker}}/{{object}}/{sequence}.parquet", sequence=SEQUENCES),
+        predictions=expand("results/predictions/{{tracker}}/{{object}}/{sequence}.parquet", sequence=SEQUENCES),
+        scores="results/scores/{tracker}/{object}.parquet",
     wildcard_constraints:
         tracker=_one_of(RUN_TRACKERS),
     params:
@@ -36,7 +38,8 @@ rule import_predictions:
         stores=sequence_stores,
         csv=external_csvs,
     output:
-        expand("results/predictions/{{tracker}}/{{object}}/{sequence}.parquet", sequence=SEQUENCES),
+        predictions=expand("results/predictions/{{tracker}}/{{object}}/{sequence}.parquet", sequence=SEQUENCES),
+        scores="results/scores/{tracker}/{object}.parquet",
     wildcard_constraints:
         tracker=_one_of(EXTERNAL_TRACKERS),
     params:
@@ -54,27 +57,10 @@ rule import_predictions:
         "../workflow_scripts/import_predictions.py"
 
 
-rule score_tracker:
-    input:
-        unpack(tracker_predictions),
-    output:
-        "results/scores/{tracker}.parquet",
-    log:
-        "logs/scores/{tracker}.log",
-    threads: 1
-    resources:
-        mem_mb=2000,
-        runtime=10,
-    conda:
-        "../envs/sixdof.yaml"
-    script:
-        "../workflow_scripts/score_tracker.py"
-
-
 rule tables:
     input:
-        table3=expand("results/scores/{tracker}.parquet", tracker=TABLE3_TRACKERS),
-        table2=expand("results/scores/{tracker}.parquet", tracker=TABLE2_TRACKERS),
+        table3=tracker_scores(TABLE3_TRACKERS),
+        table2=tracker_scores(TABLE2_TRACKERS),
     output:
         table3=multiext("results/tables/table3", ".csv", ".md", ".tex"),
         table3_html=report("results/tables/table3.html", category="Tables", caption="../docs/report/table3.rst"),
@@ -101,7 +87,7 @@ rule tables:
 
 rule plots:
     input:
-        expand("results/scores/{tracker}.parquet", tracker=TABLE3_TRACKERS),
+        tracker_scores(TABLE3_TRACKERS),
     output:
         occlusion=report("results/plots/error_vs_occlusion.png", category="Plots", caption="../docs/report/plots.rst"),
         speed=report("results/plots/error_vs_speed.png", category="Plots", caption="../docs/report/plots.rst"),

@@ -48,7 +48,7 @@ def test_every_job_declares_its_cluster_resources():
     # stage targets (no job) and cheap gathering jobs run where Snakemake runs
     snakefile = (ROOT / "Snakefile").read_text()
     local = set(re.search(r"localrules:\n((?:    \w+,\n)+)", snakefile).group(1).replace(",", "").split())
-    assert targets <= local | {"all"} and {"tables", "plots", "score_tracker"} <= local
+    assert targets <= local | {"all"} and {"tables", "plots"} <= local
     assert not local & {"train_model", "track", "synthesize", "simulate_session", "package_sequence"}
 
 

@@ -37,9 +37,9 @@ def test_dry_run_default_and_paper(workdir):
     # the Tan et al. 2015 forests: one per benchmark object, trained by their own rule
     assert default["train_forest"] == 3 and paper["train_forest"] == 11
     # tracking: one job per (tracker, object): 7 Table 3 trackers and 2 sanity ones on 3 objects,
-    # 3 sweep trackers on dragon; one score file per tracker
-    assert default["track"] == 9 * 3 + 3 and default["score_tracker"] == 9 + 3
-    assert paper["track"] == 9 * 11 + 9 * 11 and paper["score_tracker"] == 9 + 9
+    # 3 sweep trackers on dragon; each job scores its own predictions (no separate scoring job)
+    assert default["track"] == 9 * 3 + 3 and "score_tracker" not in default
+    assert paper["track"] == 9 * 11 + 9 * 11 and "score_tracker" not in paper
     # the paper: 44 objects, 11 x 9 sweep settings (Dt and Dr one at a time), 11 baseline sets
     assert paper["synthesize"] == 44 + 99 + 11 and paper["train_model"] == 11 + 1 + 1 + 11 + 99 + 11
 
@@ -155,7 +155,7 @@ def test_tiny_training_jobs(tiny_run):
     jobs = job_counts(run_snakemake(["-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "more.yaml"],
                                     cwd=workdir).stdout)
     assert jobs == {"prepare_object": 1, "gather_models_info": 1, "synthesize": 1, "train_model": 3, "models_report": 1,
-                    "closed_loop": 3, "track": 3, "score_tracker": 3, "tables": 1, "plots": 1, "all": 1, "total": 19}
+                    "closed_loop": 3, "track": 3, "tables": 1, "plots": 1, "all": 1, "total": 16}
 
 
 def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):
@@ -233,7 +233,7 @@ def test_tiny_full_reproduction_tables_and_report(tiny_run):
     assert (workdir / "results/export/predictions/static/lego_interaction_hard/prediction_pose.csv").is_file()
     (workdir / "ext.yaml").write_text("evaluate:\n  external: {static_csv: results/export/predictions/static}\n")
     proc = run_snakemake(["tables", "-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "ext.yaml"], cwd=workdir)
-    assert job_counts(proc.stdout) == {"import_predictions": 1, "score_tracker": 1, "tables": 1, "total": 3}
+    assert job_counts(proc.stdout) == {"import_predictions": 1, "tables": 1, "total": 2}
     run_snakemake(["--cores", "2", "--configfile", "config/tiny.yaml", "ext.yaml"], cwd=workdir)
     t3 = pd.read_csv(tables / "table3.csv").set_index("tracker")
     cols = [c for c in t3.columns if c.startswith(("stability_", "occlusion_", "interaction_"))] + ["failures"]

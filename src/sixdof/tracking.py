@@ -1,7 +1,9 @@
 """The tracking stage's jobs: build the tracker of a plan entry (:func:`sixdof.plan.tracker_plan`)
 and run it on its sequences under the paper's protocols (:mod:`sixdof.protocols`), writing one
-prediction file per sequence (:mod:`sixdof.predictions`); import predictions made elsewhere.
-Trackers are in :mod:`sixdof.trackers`."""
+prediction file per sequence (:mod:`sixdof.predictions`); import predictions made elsewhere. Each
+job also scores what it wrote against the same stores (:func:`sixdof.tables.write_scores`): one
+score file per tracker and object, so that the tables depend on a few files, not on every
+prediction and store again. Trackers are in :mod:`sixdof.trackers`."""
 from __future__ import annotations
 
 import numpy as np
@@ -69,10 +71,11 @@ def track_sequences(tracker: Tracker, stores, out_paths, eval_cfg: dict, log=Non
 
 
 def run_track_job(entry: dict, obj: str, stores, out_paths, mesh_path, info_json, eval_cfg: dict,
-                  model_dirs=(), iterations_files=(), threads: int = 1, log=None) -> list:
-    """The ``track`` job: build the tracker of ``entry`` for ``obj`` and run it on its sequences.
-    A deep tracker with ``iterations: auto`` takes its iterations from its closed-loop file
-    (:func:`sixdof.closed_loop.read_iterations`, rule closed_loop)."""
+                  model_dirs=(), iterations_files=(), threads: int = 1, scores_out=None, log=None) -> list:
+    """The ``track`` job: build the tracker of ``entry`` for ``obj`` and run it on its sequences;
+    with ``scores_out``, score the predictions (:func:`sixdof.tables.write_scores`, tracker name
+    ``entry["name"]``). A deep tracker with ``iterations: auto`` takes its iterations from its
+    closed-loop file (:func:`sixdof.closed_loop.read_iterations`, rule closed_loop)."""
     import torch
 
     torch.set_num_threads(threads)
@@ -86,11 +89,23 @@ def run_track_job(entry: dict, obj: str, stores, out_paths, mesh_path, info_json
         if log is not None:
             log.info("%s: %d iterations per frame (%s)", entry["name"], eval_cfg["iterations"], iterations_files[0])
     tracker = make_tracker(entry, obj, mesh_path, width_m, eval_cfg, model_dir=model_dirs[0] if model_dirs else None)
-    return track_sequences(tracker, stores, out_paths, eval_cfg, log=log)
+    summaries = track_sequences(tracker, stores, out_paths, eval_cfg, log=log)
+    if scores_out is not None:
+        _score(entry, out_paths, stores, scores_out, log)
+    return summaries
 
 
-def run_import_job(entry: dict, stores, csv_paths, out_paths, eval_cfg: dict, log=None) -> None:
-    """The ``import_predictions`` job: release ``prediction_pose.csv`` files -> prediction files."""
+def _score(entry: dict, pred_paths, stores, scores_out, log) -> None:
+    from .tables import write_scores  # pandas tables: not needed to run a tracker
+
+    rows = write_scores(entry["name"], pred_paths, stores, scores_out)
+    if log is not None:
+        log.info("%s: %d per-frame score rows from %d sequences", scores_out, len(rows), len(pred_paths))
+
+
+def run_import_job(entry: dict, stores, csv_paths, out_paths, eval_cfg: dict, scores_out=None, log=None) -> None:
+    """The ``import_predictions`` job: release ``prediction_pose.csv`` files -> prediction files,
+    scored into ``scores_out`` as :func:`run_track_job` does."""
     for store, csv_path, out in zip(stores, csv_paths, out_paths):
         seq = open_sequence(store)
         res = import_release_predictions(csv_path, seq, eval_cfg)
@@ -100,3 +115,5 @@ def run_import_job(entry: dict, stores, csv_paths, out_paths, eval_cfg: dict, lo
         if log is not None:
             log.info("%s: %d frames, %d resets, %d failures", csv_path, len(seq), int(res["reset"].sum()),
                      int(res["failure"].sum()))
+    if scores_out is not None:
+        _score(entry, out_paths, stores, scores_out, log)

@@ -11,6 +11,15 @@ retries: 1
 printshellcmds: true
 # without slurmdbd (no sacct), poll with squeue
 slurm-status-command: squeue
+# a sequence's three short steps after the simulator (checking its logs, ground truth, marker
+# removal and packaging: seconds each) go to SLURM as one job, run one after the other on one CPU;
+# a local run ignores groups
+groups:
+  - ingest_session=sequence
+  - ground_truth_sequence=sequence
+  - package_sequence=sequence
+group-components:
+  - sequence=1
 default-resources:
   mem_mb: 2000
   runtime: 30

@@ -14,6 +14,7 @@ from .predictions import import_release_predictions, write_predictions
 from .protocols import protocol_for, run_protocol, sequence_frames
 from .scenarios import parse_sequence
 from .sequences import open_sequence
+from .tables import write_scores
 from .trackers.base import BUILTIN, Tracker, load_tracker
 
 
@@ -96,8 +97,6 @@ def run_track_job(entry: dict, obj: str, stores, out_paths, mesh_path, info_json
 
 
 def _score(entry: dict, pred_paths, stores, scores_out, log) -> None:
-    from .tables import write_scores  # pandas tables: not needed to run a tracker
-
     rows = write_scores(entry["name"], pred_paths, stores, scores_out)
     if log is not None:
         log.info("%s: %d per-frame score rows from %d sequences", scores_out, len(rows), len(pred_paths))

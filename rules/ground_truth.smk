@@ -13,6 +13,7 @@ rule ground_truth_sequence:
     params:
         max_gap_frames=config["calibration"]["gt_max_gap_frames"],
         smooth_ms=config["calibration"]["gt_smooth_ms"],
+        smooth_order=config["calibration"]["gt_smooth_order"],
     log:
         "logs/ground_truth/{object}/{sequence}.log",
     threads: 1

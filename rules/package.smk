@@ -21,6 +21,7 @@ rule package_sequence:
         edge_px=config["package"]["marker_edge_px"],
         integration_ms=config["package"]["depth_integration_ms"],
         smooth_ms=config["calibration"]["gt_smooth_ms"],
+        smooth_order=config["calibration"]["gt_smooth_order"],
         frames_per_shard=config["package"]["frames_per_shard"],
         seed=lambda wc: object_seed(f"markers:{wc.object}:{wc.sequence}"),
         config_hash=CAPTURE_HASH,

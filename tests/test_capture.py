@@ -127,8 +127,39 @@ def test_smoothed_vicon_poses_are_exact_on_quadratic_motion_and_cut_noise():
     raw_mm, raw_deg = pose_errors(segment_at(t, noisy, q, 0.02)[0], np.eye(4))
     fit_mm, fit_deg = pose_errors(segment_at(t, noisy, q, 0.02, smooth_s=0.06)[0], np.eye(4))
     assert np.median(fit_mm) < 0.8 * np.median(raw_mm) and np.median(fit_deg) < 0.8 * np.median(raw_deg)
+    # a degree-4 fit in a wider window is exact on quartic motion too
+    def quartic(tt):
+        return np.stack([make_pose(Rotation.from_rotvec([0.0, 0.0, 0.3 + x + 0.5 * x ** 4]).as_matrix(),
+                                   [x ** 4, -0.2 * x ** 3, 1.0]) for x in tt])
+
+    P4, _ = segment_at(t, quartic(t), q, 0.02, smooth_s=0.14, order=4)
+    assert pose_errors(P4, quartic(q))[0].max() < 1e-6 and pose_errors(P4, quartic(q))[1].max() < 1e-6
+    # inverse-variance weights: samples fitted to fewer markers (noisier) count less
+    few = np.arange(len(t)) % 2 == 0
+    sigma = np.where(few, 0.01, 0.002)
+    shaky = np.stack([make_pose(Rotation.from_rotvec(rng.normal(0, s, 3)).as_matrix(), rng.normal(0, s / 10, 3))
+                      for s in sigma])
+    uni_deg = pose_errors(segment_at(t, shaky, q, 0.02, smooth_s=0.06)[0], np.eye(4))[1]
+    wtd_deg = pose_errors(segment_at(t, shaky, q, 0.02, smooth_s=0.06, weights=1 / sigma ** 2)[0], np.eye(4))[1]
+    assert np.median(wtd_deg) < 0.7 * np.median(uni_deg)
     # a gap is still a gap
     gappy = pose(t)
     gappy[40:45] = np.nan
     _, ok = segment_at(t, gappy, np.array([0.42, 0.6]), 0.02, smooth_s=0.06)
     assert ok.tolist() == [False, True]
+
+
+def test_vicon_log_counts_the_reconstructed_markers_per_frame(tmp_path):
+    from sixdof.vicon import read_vicon_csv, write_vicon_csv
+
+    frames = np.arange(100, 104)
+    pts = np.zeros((4, 3))
+    m1, m2, m3 = pts.copy(), pts.copy(), pts.copy()
+    m2[1] = np.nan
+    m3[1:3] = np.nan
+    other = pts.copy()
+    path = write_vicon_csv(tmp_path / "v.csv", 100.0, frames, segments={"Obj:Obj": np.tile(np.eye(4), (4, 1, 1))},
+                           markers={"Obj:M1": m1, "Obj:M2": m2, "Obj:M3": m3, "Kinect:K1": other})
+    log = read_vicon_csv(path)
+    assert log.reconstructed_markers("Obj").tolist() == [3, 1, 2, 3]
+    assert log.reconstructed_markers("Board") is None

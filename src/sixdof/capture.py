@@ -210,10 +210,11 @@ def kinect_calibration(corners_npz, pivot_json, sync_json, session_dir, out_json
 class Chain:
     """The rig's calibrated chain for one session: poses of a marker body in the colour camera."""
 
-    def __init__(self, session_dir, kinect_json, sync_json, smooth_s: float = 0.0):
-        """``smooth_s``: half-window (s) of the local polynomial fit of the tracked body's Vicon
-        trajectory (:func:`sixdof.vicon.segment_at`); 0 interpolates the raw samples."""
-        self.smooth_s = float(smooth_s)
+    def __init__(self, session_dir, kinect_json, sync_json, smooth_s: float = 0.0, smooth_order: int = 2):
+        """``smooth_s``, ``smooth_order``: half-window (s) and degree of the local polynomial fit
+        of the tracked body's Vicon trajectory (:func:`sixdof.vicon.segment_at`); 0 interpolates
+        the raw samples."""
+        self.smooth_s, self.smooth_order = float(smooth_s), int(smooth_order)
         self.dir = Path(session_dir)
         self.info = session_info(session_dir)
         self.log = vicon.read_vicon_csv(self.dir / "vicon.csv", require_subjects=["Kinect"])
@@ -224,7 +225,7 @@ class Chain:
         """``T_body_to_knt`` at Kinect times, with validity (both bodies tracked around t)."""
         t = np.asarray(t_kinect_s) + self.delta
         T_k, ok_k = self.log.segment_at("Kinect", t, max_gap_s, average_if_static=True)
-        T_b, ok_b = self.log.segment_at(subject, t, max_gap_s, smooth_s=self.smooth_s)
+        T_b, ok_b = self.log.segment_at(subject, t, max_gap_s, smooth_s=self.smooth_s, order=self.smooth_order)
         ok = ok_k & ok_b
         out = np.full((len(t), 4, 4), np.nan)
         if ok.any():

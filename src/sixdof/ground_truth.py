@@ -38,14 +38,15 @@ def read_poses(path):
 
 
 def ground_truth(session_dir, kinect_json, sync_json, objcal_json, out_path, max_gap_frames: int = 2,
-                 smooth_ms: float = 0.0) -> dict:
-    """The ground-truth table of one sequence (module docstring); ``smooth_ms``: half-window of
-    the local fit of the object's Vicon trajectory (:func:`sixdof.vicon.segment_at`)."""
+                 smooth_ms: float = 0.0, smooth_order: int = 2) -> dict:
+    """The ground-truth table of one sequence (module docstring); ``smooth_ms``, ``smooth_order``:
+    half-window and degree of the local fit of the object's Vicon trajectory
+    (:func:`sixdof.vicon.segment_at`)."""
     from .capture import Chain
     from .formats import read_json
     from .geometry import ms_to_s
 
-    ch = Chain(session_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms))
+    ch = Chain(session_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms), smooth_order=smooth_order)
     obj = ch.info["object"]
     T_obj_to_objm = np.array(read_json(objcal_json)["T_obj_to_objm"])
     t = kinect.open_recording(session_dir).times_s["color"]  # the recording's own tick length

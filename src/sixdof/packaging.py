@@ -32,11 +32,11 @@ def _j(p):
 def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, gt_table, mesh_path, out_zarr,
                      out_markers_npz, out_sheet_png, window_px: int = 10, noise_mm: float = 1.0, visibility_tol_m: float = 0.01, edge_px: int = 2,
                      seed: int = 0, frames_per_shard: int = 16, config_hash: str = "", integration_ms: float = 12.0,
-                     smooth_ms: float = 0.0) -> dict:
+                     smooth_ms: float = 0.0, smooth_order: int = 2) -> dict:
     """Package one sequence (module docstring). ``integration_ms``: the span of one depth frame's
     exposure; where the ground truth moves during it, the pixels a moving edge swept are not
     trusted to the render in marker removal (:func:`sixdof.markers.swept_by_motion`).
-    ``smooth_ms``: the ground truth's Vicon smoothing (:func:`sixdof.ground_truth.ground_truth`),
+    ``smooth_ms``, ``smooth_order``: the ground truth's Vicon smoothing (:func:`sixdof.ground_truth.ground_truth`),
     for the poses at the depth frames."""
     from .capture import Chain
     from .meshes import load_mesh
@@ -46,7 +46,7 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     raw_dir = Path(raw_dir)
     rec = kinect.open_recording(raw_dir)
     calib = rec.calibration
-    chain = Chain(raw_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms))
+    chain = Chain(raw_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms), smooth_order=smooth_order)
     obj, seq = chain.info["object"], chain.info["sequence"]
     correction = _j(depth_json)
     T_obj_to_objm = np.array(_j(objcal_json)["T_obj_to_objm"])

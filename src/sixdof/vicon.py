@@ -74,14 +74,16 @@ class ViconLog:
         return self.segments[hits[0]]
 
     def segment_at(self, name: str, query_s, max_gap_s: float | None = None, average_if_static: bool = False,
-                   smooth_s: float = 0.0):
+                   smooth_s: float = 0.0, order: int = 2):
         """Poses of segment ``name`` at ``query_s`` (Vicon clock, s); see :func:`segment_at`. The
         default ``max_gap_s`` tolerates one lost frame.
 
         With ``average_if_static``, a body that did not move during the recording (see
         :meth:`static_pose`) gets its averaged pose at every query inside the recording: its
         per-frame marker noise, amplified by the lever arm to the scene, then drops by the square
-        root of the number of frames. ``smooth_s``: see :func:`segment_at`."""
+        root of the number of frames. ``smooth_s``, ``order``: see :func:`segment_at`; the fit
+        weighs each sample by the subject's markers reconstructed in it
+        (:meth:`reconstructed_markers`)."""
         gap = 2.0 / self.rate_hz if max_gap_s is None else max_gap_s
         if average_if_static:
             T = self.static_pose(name)
@@ -91,7 +93,16 @@ class ViconLog:
                 out = np.full((len(q), 4, 4), np.nan)
                 out[inside] = T
                 return out, inside
-        return segment_at(self.times_s, self.segment(name), query_s, gap, smooth_s)
+        weights = self.reconstructed_markers(name.split(":")[0]) if smooth_s > 0 else None
+        return segment_at(self.times_s, self.segment(name), query_s, gap, smooth_s, order, weights)
+
+    def reconstructed_markers(self, subject: str) -> np.ndarray | None:
+        """(N,) markers of ``subject`` reconstructed in each frame; None when the export has no
+        trajectories for it (the segment fit's weights, :func:`smoothed_poses`)."""
+        traj = [v for k, v in self.markers.items() if k.split(":")[0] == subject]
+        if not traj:
+            return None
+        return np.sum([np.isfinite(v).all(axis=1) for v in traj], axis=0)
 
     def static_pose(self, name: str, tol_m: float = 0.005, tol_deg: float = 0.5):
         """The mean pose (chordal mean rotation, mean translation) of a segment that stayed still:
@@ -274,7 +285,7 @@ def read_vicon_csv(path, require_subjects=()) -> ViconLog:
     return log
 
 
-def segment_at(times_s, poses, query_s, max_gap_s: float, smooth_s: float = 0.0, order: int = 2):
+def segment_at(times_s, poses, query_s, max_gap_s: float, smooth_s: float = 0.0, order: int = 2, weights=None):
     r"""Segment poses at arbitrary times from samples with gaps (NaN poses).
 
     Interpolates (SLERP + linear, :func:`sixdof.geometry.interpolate_poses`) between the two valid
@@ -283,11 +294,13 @@ def segment_at(times_s, poses, query_s, max_gap_s: float, smooth_s: float = 0.0,
     never bridged. Returns ``(poses (Q, 4, 4), valid (Q,))``.
 
     With ``smooth_s`` > 0 a valid query instead takes a local polynomial fit (degree ``order``,
-    least squares, a Savitzky-Golay filter evaluated at the query time) to the valid samples
-    within ``smooth_s`` of it: translation per axis, rotation as the rotation vectors
+    weighted least squares, a Savitzky-Golay filter evaluated at the query time) to the valid
+    samples within ``smooth_s`` of it: translation per axis, rotation as the rotation vectors
     :math:`\log(R_{ref}^T R_k)` about the sample nearest the query, :math:`R = R_{ref}
-    \exp(w(q))`. Marker noise, which grows with speed, then drops by about half (window of
-    9 samples at 100 Hz, degree 2) while motion under a few Hz passes (:func:`smoothed_poses`)."""
+    \exp(w(q))`. ``weights`` (N,), per sample: the inverse variance of its pose up to a
+    constant; for a rigid fit to :math:`m` markers with independent noise the variance of the
+    pose goes as :math:`1/m`, so the Vicon weights are the markers reconstructed
+    (:meth:`ViconLog.reconstructed_markers`). None weighs all samples alike (:func:`smoothed_poses`)."""
     from .geometry import interpolate_poses
 
     times_s = np.asarray(times_s, dtype=np.float64)
@@ -295,6 +308,7 @@ def segment_at(times_s, poses, query_s, max_gap_s: float, smooth_s: float = 0.0,
     q = np.atleast_1d(np.asarray(query_s, dtype=np.float64))
     ok = np.all(np.isfinite(poses.reshape(len(poses), -1)), axis=1)
     t, P = times_s[ok], poses[ok]
+    w = None if weights is None else np.asarray(weights, dtype=np.float64)[ok]
     out = np.full((len(q), 4, 4), np.nan)
     if len(t) < 2:
         return out, np.zeros(len(q), bool)
@@ -304,19 +318,22 @@ def segment_at(times_s, poses, query_s, max_gap_s: float, smooth_s: float = 0.0,
     gap = t[j] - t[j - 1]
     valid = inside & (gap <= max_gap_s + 1e-9)
     if valid.any():
-        out[valid] = smoothed_poses(t, P, q[valid], smooth_s, order) if smooth_s > 0 else interpolate_poses(t, P, q[valid])
+        out[valid] = (smoothed_poses(t, P, q[valid], smooth_s, order, w) if smooth_s > 0
+                      else interpolate_poses(t, P, q[valid]))
     return out, valid
 
 
-def smoothed_poses(times_s, poses, query_s, half_window_s: float, order: int = 2) -> np.ndarray:
-    """(Q, 4, 4): at each query, the degree-``order`` least-squares polynomial through the poses
-    sampled within ``half_window_s`` of it, evaluated at the query (see :func:`segment_at`);
-    falls back to interpolation where fewer than ``order + 2`` samples lie in the window."""
+def smoothed_poses(times_s, poses, query_s, half_window_s: float, order: int = 2, weights=None) -> np.ndarray:
+    """(Q, 4, 4): at each query, the degree-``order`` weighted least-squares polynomial through
+    the poses sampled within ``half_window_s`` of it, evaluated at the query (see
+    :func:`segment_at`; ``weights`` (N,) > 0, None: uniform); falls back to interpolation where
+    fewer than ``order + 2`` samples lie in the window."""
     from scipy.spatial.transform import Rotation
 
     from .geometry import interpolate_poses, make_pose
 
     t = np.asarray(times_s, dtype=np.float64)
+    sw_all = np.ones(len(t)) if weights is None else np.sqrt(np.asarray(weights, dtype=np.float64))
     out = np.empty((len(query_s), 4, 4))
     for n, q in enumerate(np.asarray(query_s, dtype=np.float64)):
         lo, hi = np.searchsorted(t, q - half_window_s - 1e-9), np.searchsorted(t, q + half_window_s + 1e-9)
@@ -324,10 +341,11 @@ def smoothed_poses(times_s, poses, query_s, half_window_s: float, order: int = 2
             out[n] = interpolate_poses(t, poses, np.array([q]))[0]
             continue
         dt = t[lo:hi] - q
-        A = np.vander(dt, order + 1, increasing=True)                       # columns 1, dt, dt^2
+        sw = sw_all[lo:hi, None]
+        A = np.vander(dt, order + 1, increasing=True)                       # columns 1, dt, dt^2, ...
         k = lo + int(np.argmin(np.abs(dt)))
         R_ref = Rotation.from_matrix(poses[k, :3, :3])
         w = (R_ref.inv() * Rotation.from_matrix(poses[lo:hi, :3, :3])).as_rotvec()
-        coef, *_ = np.linalg.lstsq(A, np.column_stack([poses[lo:hi, :3, 3], w]), rcond=None)
+        coef, *_ = np.linalg.lstsq(A * sw, np.column_stack([poses[lo:hi, :3, 3], w]) * sw, rcond=None)
         out[n] = make_pose((R_ref * Rotation.from_rotvec(coef[0, 3:])).as_matrix(), coef[0, :3])
     return out

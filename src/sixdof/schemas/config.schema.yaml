@@ -145,13 +145,23 @@ properties:
       gt_smooth_ms:
         type: number
         minimum: 0
-        default: 60
+        default: 140
         description: >-
-          Half-window (ms) of the local degree-2 polynomial fit of the tracked body's Vicon
-          trajectory where the ground truth (and marker removal) reads it at Kinect times; 60 ms
-          is 13 samples at 100 Hz: median rotation error while moving 0.37 -> 0.26 deg on the
-          default interaction sequences (40 ms: 0.31, 80 ms: 0.25 with a larger translation
-          error). 0 interpolates the raw Vicon samples.
+          Half-window (ms) of the local polynomial fit (degree gt_smooth_order, each sample
+          weighted by the markers the Vicon reconstructed in it) of the tracked body's Vicon
+          trajectory where the ground truth (and marker removal) reads it at Kinect times; 140 ms
+          is 29 samples at 100 Hz. 0 interpolates the raw Vicon samples. Median rotation error on
+          the default free-hard sequences: 0.70 deg interpolated, 0.49 at 60 ms degree 2 (0.46
+          weighted), 0.36 at 140 ms degree 4 weighted (0.39 unweighted; 160 ms: 0.44, degree 3 at
+          100 ms: 0.67).
+      gt_smooth_order:
+        type: integer
+        minimum: 1
+        maximum: 6
+        default: 4
+        description: >-
+          Degree of the local polynomial fit of gt_smooth_ms. A higher degree follows faster hand
+          motion inside a wider window, which takes out more of the marker noise.
       manual_adjustments_dir:
         type: string
         default: data/manual_adjustments

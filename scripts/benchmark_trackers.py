@@ -43,7 +43,7 @@ def deep_breakdown(tracker, frames, gt):
         t0 = time.perf_counter()
         tracker.crops.render(pose, f.intrinsics)
         t1 = time.perf_counter()
-        a, da, b, db = tracker.inputs(f, pose)  # renders again, then crops and shades
+        a, da, b, db = tracker.inputs(f, pose[None])  # renders again, then crops and shades
         t2 = time.perf_counter()
         xa, xb = tracker.tensors(a, da, b, db)
         t3 = time.perf_counter()
@@ -63,14 +63,15 @@ def naive_deep(model_dir, mesh, width_m, iterations):
     from sixdof.trackers.render_compare import DeepTracker
 
     class NaiveDeep(DeepTracker):
-        def inputs(self, frame, pose):
+        def inputs(self, frame, poses):
+            (pose,) = poses  # one pose: the naive tracker samples none
             c = self.crops
             win = c.window(pose, frame.intrinsics)
             full = c.r.render([(c.key, pose)], frame.intrinsics, light=Light(**DEFAULT_LIGHT))  # lit, as make_pairs_naive
             rgb_b, d_b = c.observed(frame, win)
             z = pose[2, 3]
-            return (crop_image(full.rgb, win, c.S), relative_depth(crop_image(full.depth, win, c.S), z), rgb_b,
-                    relative_depth(d_b, z))
+            return (crop_image(full.rgb, win, c.S)[None], relative_depth(crop_image(full.depth, win, c.S), z)[None],
+                    rgb_b[None], relative_depth(d_b, z)[None])
 
     return NaiveDeep(model_dir, mesh, width_m, iterations=iterations, name="naive")
 

@@ -114,3 +114,21 @@ def test_is_pose(rng):
     refl = T.copy()
     refl[:3, 0] *= -1
     assert not g.is_pose(refl)
+
+
+def test_mean_pose_against_scipy_and_antithetic_pairs(rng):
+
+    R = Rotation.random(7, random_state=1)
+    spread = Rotation.from_rotvec(rng.normal(0, 0.2, (7, 3))) * Rotation.from_matrix(R[0].as_matrix())
+    T = np.stack([g.make_pose(r, t) for r, t in zip(spread.as_matrix(), rng.normal(0, 1, (7, 3)))])
+    M = g.mean_pose(T)
+    assert g.is_pose(M)
+    assert np.allclose(M[:3, :3], spread.mean().as_matrix(), atol=1e-9)   # scipy: the same chordal mean
+    assert np.allclose(M[:3, 3], T[:, :3, 3].mean(axis=0))
+    # poses offset about one pose by antithetic changes average back to it
+    base = g.make_pose(R[3].as_matrix(), [0.1, -0.2, 0.9])
+    off = rng.normal(0, 0.05, (3, 6))
+    starts = np.repeat(base[None], 6, 0)
+    moved = np.concatenate([g.apply_pose_change(starts[:3], off[:, :3], off[:, 3:]),
+                            g.apply_pose_change(starts[3:], -off[:, :3], -off[:, 3:])])
+    assert np.allclose(g.mean_pose(moved), base, atol=1e-12)

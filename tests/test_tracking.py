@@ -157,13 +157,32 @@ def test_deep_tracker_sees_what_training_pairs_show(data_dir, tmp_path):
     gt = slow_motion(4)
     fr = rendered_frames(mesh, gt, CAM)
     tracker = DeepTracker(tmp_path / "m", mesh, 0.12, iterations=2)
-    a, da, b, db = tracker.inputs(fr[0], gt[0])
+    a, da, b, db = (x[0] for x in tracker.inputs(fr[0], gt[0][None]))
     obj = (da < 0.5) & (db < 0.5)
     assert obj.sum() > 50 and ((da < 0.5) ^ (db < 0.5)).mean() < 0.05   # same silhouette
     assert np.median(np.abs(da[obj] - db[obj])) < 0.002                 # same depth, metres
     out = run_protocol(tracker, fr, gt, np.ones(4, bool), "reset")
     assert np.isfinite(out["pose"]).all() and out["reset"].tolist() == [True, False, False, False]
     assert tracker.metadata()["iterations"] == 2 and tracker.metadata()["objects"] == ["lego"]
+    # pose samples: one batched step is the mean of single steps from each offset start
+    from sixdof.geometry import apply_pose_change, mean_pose
+    from sixdof.trackers.render_compare import pose_sample_offsets
+
+    sampled = DeepTracker(tmp_path / "m", mesh, 0.12, iterations=1, pose_samples=4)
+    single = DeepTracker(tmp_path / "m", mesh, 0.12, iterations=1)
+    start = apply_pose_change(gt[0], [0.004, -0.002, 0.003], [0.02, 0.0, -0.03])
+    sampled.reset(fr[1], start)
+    got = sampled.track(fr[1])
+    ends = []
+    for o in sampled.offsets:
+        single.reset(fr[1], apply_pose_change(start, o[:3], o[3:]))
+        ends.append(single.track(fr[1]))
+    assert np.allclose(got, mean_pose(np.stack(ends)), atol=1e-5) and sampled.metadata()["pose_samples"] == 4
+    off = pose_sample_offsets(5, 0.003, 0.05)
+    assert off.shape == (5, 6) and np.allclose(off.sum(axis=0), 0) and np.allclose(off[-1], 0)
+    assert np.array_equal(off, pose_sample_offsets(5, 0.003, 0.05)) and not pose_sample_offsets(1, 1, 1).any()
+    with pytest.raises(ValueError, match="at least 1"):
+        pose_sample_offsets(0, 0.003, 0.05)
 
 
 def test_random_forest_tracker_follows_a_rendered_object(data_dir, tmp_path):

@@ -262,6 +262,17 @@ def apply_pose_change(T_obj_to_cam, dt_m, rotvec_rad) -> np.ndarray:
     return T
 
 
+def mean_pose(T) -> np.ndarray:
+    """The mean of poses ``T`` (K, 4, 4): the mean translation and the chordal L2 mean rotation,
+    :math:`\bar R = \arg\min_{R \in SO(3)} \sum_k \|R - R_k\|_F^2`, the projection of
+    :math:`M = \frac{1}{K}\sum_k R_k` onto SO(3): with :math:`M = U S V^T`,
+    :math:`\bar R = U \, diag(1, 1, \det(U V^T)) \, V^T`."""
+    T = np.asarray(T, dtype=np.float64).reshape(-1, 4, 4)
+    U, _, Vt = np.linalg.svd(T[:, :3, :3].mean(axis=0))
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
+    return make_pose(U @ D @ Vt, T[:, :3, 3].mean(axis=0))
+
+
 def pose_change_between(T_from, T_to):
     """The inverse of :func:`apply_pose_change`: ``(dt_m, rotvec_rad)`` with
     :math:`\\Delta t = t_{to} - t_{from}` and :math:`\\Delta R = R_{to} R_{from}^T`."""

@@ -26,8 +26,10 @@ def make_tracker(entry: dict, obj: str, mesh_path, width_m: float, eval_cfg: dic
         from .trackers.render_compare import DeepTracker
         from .training import select_device
 
+        ps = eval_cfg["pose_samples"]
         return DeepTracker(model_dir, mesh_path, width_m, iterations=eval_cfg["iterations"],
-                           device=select_device(eval_cfg["device"]), name=entry["name"])
+                           device=select_device(eval_cfg["device"]), name=entry["name"], pose_samples=ps["count"],
+                           sample_mm=ps["mm"], sample_deg=ps["deg"])
     if kind == "icp":
         from .trackers.render_compare import ICPTracker
 

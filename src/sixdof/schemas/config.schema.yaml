@@ -337,6 +337,19 @@ properties:
         description: "Network iterations per frame of the deep trackers: a number (the authors' test loop uses 3), or auto: per model and object, the count in 1..max_iterations with the lowest error of the tracker's closed loop on held-out synthetic pairs (rule closed_loop, sixdof.closed_loop)."
       max_iterations: {type: integer, minimum: 1, default: 3, description: "The largest iteration count that iterations: auto considers."}
       closed_loop_pairs: {type: integer, minimum: 1, default: 256, description: "Held-out pairs per model and object in the closed loop that chooses the iterations (iterations: auto)."}
+      pose_samples:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: >-
+          The deep trackers' estimate per iteration from count poses about the current one
+          (antithetic offsets of mm and deg, drawn once; sixdof.trackers.render_compare.DeepTracker):
+          the mean of the count predicted poses. 1 is the authors' single prediction. The same for
+          every deep tracker (Ours and Garon and Lalonde 2017), so that the tables compare networks.
+        properties:
+          count: {type: integer, minimum: 1, maximum: 64, default: 1, description: Poses per iteration (1 none).}
+          mm: {type: number, minimum: 0, default: 3.0, description: "Translation offset scale, mm (sigma / sqrt 3 per axis)."}
+          deg: {type: number, minimum: 0, default: 3.0, description: "Rotation offset scale, degrees (sigma / sqrt 3 per axis)."}
       reset_every: {type: integer, minimum: 1, default: 15, description: Frames between resets to the ground truth (occlusion and interaction).}
       failure:
         type: object

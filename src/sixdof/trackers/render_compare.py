@@ -9,7 +9,7 @@ import numpy as np
 
 from ..calibration import CalibrationError, icp_point_to_plane
 from ..camera import Intrinsics, crop_image, depth_to_points, object_crop_window
-from ..geometry import apply_pose_change, inverse, transform_points
+from ..geometry import apply_pose_change, inverse, mean_pose, mm_to_m, transform_points
 from ..meshes import crop_mesh, load_mesh
 from ..render import crop_renderer
 from ..synth import decode_labels, depth_normals, relative_depth, rendered_image
@@ -44,52 +44,84 @@ class ModelCrops:
     def render(self, pose, intr: Intrinsics, rgb: bool = True):
         """``(window, crop intrinsics, albedo or None, depth m, mask)`` of the render at ``pose``;
         ``rgb=False`` renders depth only."""
-        win = self.window(pose, intr)
-        crop = intr.cropped(*win, self.S)
-        alb, dep, msk = self.r.render_tiles(self.key, pose[None], [crop], rgb=rgb)
-        return win, crop, None if alb is None else alb[0], dep[0], msk[0]
+        wins, crops, alb, dep, msk = self.render_many(pose[None], intr, rgb)
+        return wins[0], crops[0], None if alb is None else alb[0], dep[0], msk[0]
+
+    def render_many(self, poses, intr: Intrinsics, rgb: bool = True):
+        """:meth:`render` at each of ``poses`` (K, 4, 4) in one render call: lists of windows and
+        crop intrinsics, and ``(K, S, S)`` arrays (albedo None with ``rgb=False``)."""
+        wins = [self.window(P, intr) for P in poses]
+        crops = [intr.cropped(*w, self.S) for w in wins]
+        alb, dep, msk = self.r.render_tiles(self.key, poses, crops, rgb=rgb)
+        return wins, crops, alb, dep, msk
 
     def observed(self, frame: Frame, win):
         """The observed colour and depth (m) in a window (nearest neighbour, zeros outside)."""
         return crop_image(frame.rgb, win, self.S), crop_image(frame.depth_m, win, self.S)
 
 
+def pose_sample_offsets(count: int, sigma_t_m: float, sigma_r_rad: float, seed: int = 0) -> np.ndarray:
+    """(count, 6) pose changes ``(dt_m, rotvec_rad)`` about which :class:`DeepTracker` samples its
+    estimate: none (zeros) for ``count`` 1; else ``count // 2`` directions drawn once from
+    :math:`N(0, I_6)` (generator ``seed``), scaled to ``sigma_t_m`` / ``sigma_r_rad`` per 3 axes
+    (:math:`\sigma / \sqrt 3` per axis), with their negatives (antithetic: the offsets sum to
+    zero), plus the zero offset when ``count`` is odd. Deterministic, so a static scene gives
+    the same estimate from the same start."""
+    if count < 1:
+        raise ValueError(f"pose samples: count must be at least 1, got {count}")
+    half = np.random.default_rng(seed).standard_normal((count // 2, 6)) / np.sqrt(3.0)
+    half *= np.repeat([float(sigma_t_m), float(sigma_r_rad)], 3)
+    out = np.concatenate([half, -half] + ([np.zeros((1, 6))] if count % 2 else []))
+    return out
+
+
 class DeepTracker(Tracker):
     """Garon et al. 2018's tracker with a trained model (:func:`sixdof.training.load_model`): per
     frame, ``iterations`` times: render at the current estimate, crop the observation with the
     same window, normalise both, predict the pose change, apply it
-    (:func:`sixdof.geometry.apply_pose_change`)."""
+    (:func:`sixdof.geometry.apply_pose_change`).
 
-    def __init__(self, model_dir, mesh_path, width_m: float, iterations: int = 3, device: str = "cpu", name: str | None = None):
+    With ``pose_samples`` K > 1 each iteration starts from K poses about the estimate
+    (:func:`pose_sample_offsets`: ``sample_mm``, ``sample_deg``), predicts and applies the pose
+    change from each (one render call, one batch through the network) and takes their mean
+    (:func:`sixdof.geometry.mean_pose`): an average over the network's response near the
+    estimate, which cuts the frame-to-frame jitter its single prediction has."""
+
+    def __init__(self, model_dir, mesh_path, width_m: float, iterations: int = 3, device: str = "cpu", name: str | None = None,
+                 pose_samples: int = 1, sample_mm: float = 3.0, sample_deg: float = 3.0):
         from ..networks import for_inference  # torch: imported by the deep tracker only
         from ..training import load_model
 
         net, self.meta = load_model(model_dir, device)
         self.net = for_inference(net)
         self.device, self.iterations = device, int(iterations)
+        self.offsets = pose_sample_offsets(int(pose_samples), mm_to_m(sample_mm), np.deg2rad(sample_deg))
         self.name = name or f"deep:{model_dir}"
         self.crops = ModelCrops(mesh_key(mesh_path), mesh_path, width_m, self.meta["margin"], self.meta["crop_px"],
                                  pair_mesh=True)
 
     def metadata(self) -> dict:
         return {**super().metadata(), "model": self.meta["network"], "objects": self.meta["objects"],
-                "dt_m": self.meta["dt_m"], "dr_deg": self.meta["dr_deg"], "iterations": self.iterations}
+                "dt_m": self.meta["dt_m"], "dr_deg": self.meta["dr_deg"], "iterations": self.iterations,
+                "pose_samples": len(self.offsets)}
 
     def reset(self, frame, pose):
         self.pose = np.array(pose, dtype=np.float64)
 
-    def inputs(self, frame: Frame, pose):
-        """The two network inputs at ``pose``: ``(rgb_a, depth_a, rgb_b, depth_b)`` as in a pair."""
-        win, crop, alb, dep, _ = self.crops.render(pose, frame.intrinsics)
-        rgb_b, d_b = self.crops.observed(frame, win)
-        z = pose[2, 3]
-        return (*rendered_image(alb, dep, crop, z, self.crops.srgb), rgb_b, relative_depth(d_b, z))
+    def inputs(self, frame: Frame, poses):
+        """The network inputs at each of ``poses`` (K, 4, 4): ``(rgb_a, depth_a, rgb_b, depth_b)``,
+        batches of K, as in a pair."""
+        wins, crops, alb, dep, _ = self.crops.render_many(poses, frame.intrinsics)
+        obs = [self.crops.observed(frame, w) for w in wins]
+        z = poses[:, 2, 3][:, None, None]
+        rgb_a, d_a = rendered_image(alb, dep, crops, z, self.crops.srgb)
+        return rgb_a, d_a, np.stack([o[0] for o in obs]), relative_depth(np.stack([o[1] for o in obs]), z)
 
     def tensors(self, a, da, b, db):
-        """The network's two normalised inputs ``(x_pred, x_obs)`` for one pair of :meth:`inputs`."""
+        """The network's two normalised inputs ``(x_pred, x_obs)`` for a batch of :meth:`inputs`."""
         from ..training import input_tensors
 
-        return input_tensors(a[None], da[None], b[None], db[None], self.meta["mean"], self.meta["std"], self.device)
+        return input_tensors(a, da, b, db, self.meta["mean"], self.meta["std"], self.device)
 
     def track(self, frame):
         import torch
@@ -98,11 +130,13 @@ class DeepTracker(Tracker):
         for _ in range(self.iterations):
             if not self.crops.observable(pose):
                 break
-            xa, xb = self.tensors(*self.inputs(frame, pose))
+            starts = apply_pose_change(np.repeat(pose[None], len(self.offsets), 0), self.offsets[:, :3],
+                                       self.offsets[:, 3:])
+            xa, xb = self.tensors(*self.inputs(frame, starts))
             with torch.inference_mode():
-                y = self.net(xa, xb).cpu().numpy()[0]
+                y = self.net(xa, xb).cpu().numpy()
             dt, rv = decode_labels(y, self.meta["dt_m"], np.deg2rad(self.meta["dr_deg"]))
-            pose = apply_pose_change(pose, dt, rv)
+            pose = mean_pose(apply_pose_change(starts, dt, rv))
         self.pose = pose
         return pose.copy()
 

@@ -263,7 +263,7 @@ def apply_pose_change(T_obj_to_cam, dt_m, rotvec_rad) -> np.ndarray:
 
 
 def mean_pose(T) -> np.ndarray:
-    """The mean of poses ``T`` (K, 4, 4): the mean translation and the chordal L2 mean rotation,
+    r"""The mean of poses ``T`` (K, 4, 4): the mean translation and the chordal L2 mean rotation,
     :math:`\bar R = \arg\min_{R \in SO(3)} \sum_k \|R - R_k\|_F^2`, the projection of
     :math:`M = \frac{1}{K}\sum_k R_k` onto SO(3): with :math:`M = U S V^T`,
     :math:`\bar R = U \, diag(1, 1, \det(U V^T)) \, V^T`."""

@@ -61,7 +61,7 @@ class ModelCrops:
 
 
 def pose_sample_offsets(count: int, sigma_t_m: float, sigma_r_rad: float, seed: int = 0) -> np.ndarray:
-    """(count, 6) pose changes ``(dt_m, rotvec_rad)`` about which :class:`DeepTracker` samples its
+    r"""(count, 6) pose changes ``(dt_m, rotvec_rad)`` about which :class:`DeepTracker` samples its
     estimate: none (zeros) for ``count`` 1; else ``count // 2`` directions drawn once from
     :math:`N(0, I_6)` (generator ``seed``), scaled to ``sigma_t_m`` / ``sigma_r_rad`` per 3 axes
     (:math:`\sigma / \sqrt 3` per axis), with their negatives (antithetic: the offsets sum to

@@ -97,6 +97,8 @@ def main():
     ap.add_argument("--models", nargs="*", default=["specific_dragon", "garon2017_dragon"])
     ap.add_argument("--iterations", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--pose-samples", type=int, default=4,
+                    help="also time the deep tracker with this many pose samples (evaluate.pose_samples; 1: skip)")
     ap.add_argument("--out", default="results/benchmarks/trackers.json")
     a = ap.parse_args()
 
@@ -130,6 +132,10 @@ def main():
         if d.is_dir():
             deep = DeepTracker(d, mesh, width, iterations=a.iterations)
             R[f"deep:{m}"] = timed(deep, frames, gt, valid)
+            if a.pose_samples > 1:
+                sampled = DeepTracker(d, mesh, width, iterations=a.iterations, pose_samples=a.pose_samples, sample_mm=5.0,
+                                      sample_deg=5.0)
+                R[f"deep:{m}, {a.pose_samples} pose samples"] = timed(sampled, frames, gt, valid)
             if m == a.models[0]:
                 out["deep_ms_per_iteration"] = deep_breakdown(deep, frames, gt)
                 R[f"naive deep:{m}"] = timed(naive_deep(d, mesh, width, a.iterations), frames, gt, valid)

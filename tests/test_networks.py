@@ -46,7 +46,7 @@ def test_batch_norm_folding_keeps_the_outputs(arch):
     (a few training-mode passes on shifted, scaled inputs)."""
     from torch import nn
 
-    from sixdof.networks import for_inference
+    from sixdof.networks import channels_last, for_inference
 
     torch.manual_seed(1)
     net = build({"architecture": arch, "input_px": 48, "width": 0.25})
@@ -61,5 +61,7 @@ def test_batch_norm_folding_keeps_the_outputs(arch):
     xa, xb = torch.randn(2, 4, 48, 48), torch.randn(2, 4, 48, 48)
     with torch.no_grad():
         ref, out = net(xa, xb), folded(xa, xb)
+        out_cl = folded(*channels_last(xa, xb))
     assert ref.abs().max() > 1e-3
     torch.testing.assert_close(out, ref, rtol=1e-4, atol=1e-5)
+    torch.testing.assert_close(out_cl, ref, rtol=1e-4, atol=1e-5)  # the trackers' input layout

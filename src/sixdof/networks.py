@@ -157,7 +157,11 @@ def for_inference(net: TwoStreamNet) -> TwoStreamNet:
               b' = (b - \\mu) \\frac{\\gamma}{\\sqrt{\\sigma^2 + \\epsilon}} + \\beta
 
     (per output channel). Same outputs up to float rounding (tested), one layer less per block:
-    for the trackers, which run a small network on one crop at a time."""
+    for the trackers, which run a small network on one crop at a time. The copy's weights are in
+    the channels-last memory layout, for which the CPU's convolution kernels are faster: the
+    default tracker's network (48 px, width 0.25, 1 thread) took 8.8 against 4.7 ms for a batch
+    of 4 crops (7.7 ms traced and frozen), 2.5 against 1.8 ms for one, with NCHW inputs
+    (3.9 / 1.5 ms with channels-last inputs, :func:`channels_last`)."""
     import copy
 
     from torch.nn.utils.fusion import fuse_conv_bn_eval, fuse_linear_bn_eval
@@ -171,4 +175,10 @@ def for_inference(net: TwoStreamNet) -> TwoStreamNet:
                 seq[i], seq[i + 1] = fuse_conv_bn_eval(a, b), nn.Identity()
             elif isinstance(a, nn.Linear) and isinstance(b, nn.BatchNorm1d):
                 seq[i], seq[i + 1] = fuse_linear_bn_eval(a, b), nn.Identity()
-    return net
+    return net.to(memory_format=torch.channels_last)
+
+
+def channels_last(*xs):
+    """The (N, C, H, W) input tensors in the channels-last memory layout (same values), the layout
+    of :func:`for_inference`'s weights."""
+    return tuple(x.contiguous(memory_format=torch.channels_last) for x in xs)

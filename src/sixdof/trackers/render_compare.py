@@ -119,9 +119,10 @@ class DeepTracker(Tracker):
 
     def tensors(self, a, da, b, db):
         """The network's two normalised inputs ``(x_pred, x_obs)`` for a batch of :meth:`inputs`."""
+        from ..networks import channels_last
         from ..training import input_tensors
 
-        return input_tensors(a, da, b, db, self.meta["mean"], self.meta["std"], self.device)
+        return channels_last(*input_tensors(a, da, b, db, self.meta["mean"], self.meta["std"], self.device))
 
     def track(self, frame):
         import torch

@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 
 def timed(tracker, frames, gt, valid, protocol="reset"):
@@ -132,9 +133,10 @@ def main():
         if d.is_dir():
             deep = DeepTracker(d, mesh, width, iterations=a.iterations)
             R[f"deep:{m}"] = timed(deep, frames, gt, valid)
-            if a.pose_samples > 1:
-                sampled = DeepTracker(d, mesh, width, iterations=a.iterations, pose_samples=a.pose_samples, sample_mm=5.0,
-                                      sample_deg=5.0)
+            if a.pose_samples > 1:  # at the offsets of config.yaml's evaluate.pose_samples
+                ps = yaml.safe_load(Path("config.yaml").read_text()).get("evaluate", {}).get("pose_samples", {})
+                offsets = {k: ps[c] for k, c in (("sample_mm", "mm"), ("sample_deg", "deg")) if c in ps}
+                sampled = DeepTracker(d, mesh, width, iterations=a.iterations, pose_samples=a.pose_samples, **offsets)
                 R[f"deep:{m}, {a.pose_samples} pose samples"] = timed(sampled, frames, gt, valid)
             if m == a.models[0]:
                 out["deep_ms_per_iteration"] = deep_breakdown(deep, frames, gt)

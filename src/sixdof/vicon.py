@@ -105,24 +105,20 @@ class ViconLog:
         return np.sum([np.isfinite(v).all(axis=1) for v in traj], axis=0)
 
     def static_pose(self, name: str, tol_m: float = 0.005, tol_deg: float = 0.5):
-        """The mean pose (chordal mean rotation, mean translation) of a segment that stayed still:
-        95 % of its samples within ``tol_m`` and ``tol_deg`` of the mean; None when it moved."""
-        from scipy.spatial.transform import Rotation
+        """The mean pose (:func:`sixdof.geometry.mean_pose`: chordal mean rotation, mean
+        translation) of a segment that stayed still: 95 % of its samples within ``tol_m`` and
+        ``tol_deg`` of the mean; None when it moved."""
+        from .geometry import mean_pose
+        from .metrics import pose_errors
 
         T = self.segment(name)
         T = T[np.all(np.isfinite(T.reshape(len(T), -1)), axis=1)]
         if len(T) < 10:
             return None
-        R = Rotation.from_matrix(T[:, :3, :3])
-        R_mean = R.mean()
-        t_mean = T[:, :3, 3].mean(axis=0)
-        dt = np.linalg.norm(T[:, :3, 3] - t_mean, axis=1)
-        dr = np.rad2deg((R_mean.inv() * R).magnitude())
-        if np.percentile(dt, 95) > tol_m or np.percentile(dr, 95) > tol_deg:
+        out = mean_pose(T)
+        dt_mm, dr_deg = pose_errors(T, out)
+        if np.percentile(dt_mm, 95) > m_to_mm(tol_m) or np.percentile(dr_deg, 95) > tol_deg:
             return None
-        out = np.eye(4)
-        out[:3, :3] = R_mean.as_matrix()
-        out[:3, 3] = t_mean
         return out
 
     def subject_markers(self, subject: str) -> dict:

@@ -44,6 +44,10 @@ train:
   epochs: 3
   batch_size: 64
   max_pairs_per_epoch: 3000
+  # three quarters of the fine-tuning pairs get a hand holding the object (palm 0-120 mm in front of its origin):
+  # the interaction captures' hands grip the object, where the pairs' hand sprites stand 50-500 mm
+  # in front (docs/training_pairs.md, "The fine-tuning hands")
+  finetune_hands: {probability: 0.75, palm_mm: [0, 120]}
   threads: 1
 models:
   # Table 2 on one object, Dt and Dr one at a time (the paper: 11 objects, Dt 10-50 mm, Dr 15-35 degrees)

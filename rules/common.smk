@@ -6,7 +6,7 @@ from snakemake.utils import validate
 from sixdof.formats import SCHEMA_DIR
 from sixdof.objects import read_objects_sheet, select_objects
 from sixdof.hashing import config_hash, derive_seed
-from sixdof.plan import (DATASET_PATTERN, MODEL_PATTERN, dataset_name, dataset_spec, datasets_of, forest_dir,
+from sixdof.plan import (DATASET_PATTERN, HAND_BANK, MODEL_PATTERN, dataset_name, dataset_spec, datasets_of, forest_dir,
                          forest_settings, model_dir, model_plan, parse_dataset_name, release_sequences,
                          session_names, tracker_plan, tracker_settings, trained_models)
 
@@ -133,6 +133,12 @@ def model_stores(wildcards):
     if wildcards.model not in MODEL_PLAN or MODEL_PLAN[wildcards.model].get("use"):
         raise ValueError(f"model {wildcards.model!r} is not trained by this run; it trains {trained_models(MODEL_PLAN)}")
     return [f"results/synth/{d}.zarr" for d in MODEL_PLAN[wildcards.model]["datasets"]]
+
+
+def model_hands(wildcards):
+    """The hand-sprite bank of a model fine-tuned with holding hands (train.finetune_hands), else nothing."""
+    hands = MODEL_PLAN[wildcards.model].get("hands")
+    return [hands["bank"]] if hands else []
 
 
 def model_init(wildcards):

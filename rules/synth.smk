@@ -22,6 +22,26 @@ rule synth_backgrounds:
         "../workflow_scripts/synth_backgrounds.py"
 
 
+rule synth_hands:
+    """The hand-sprite bank of the fine-tuning hands (train.finetune_hands)."""
+    output:
+        HAND_BANK,
+    params:
+        crop_px=config["synth"]["crop_px"],
+        seed=object_seed("synth:hands"),
+    log:
+        "logs/synth/hands.log",
+    priority: 10
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=10,
+    conda:
+        "../envs/sixdof.yaml"
+    script:
+        "../workflow_scripts/synth_hands.py"
+
+
 rule synthesize:
     input:
         mesh=dataset_mesh,

@@ -5,6 +5,7 @@ rule train_model:
     input:
         stores=model_stores,
         init=model_init,
+        hands=model_hands,
     output:
         model=directory("results/models/{model}"),
         curve=report("results/training/{model}.png", category="Training", caption="../docs/report/training_curve.rst"),

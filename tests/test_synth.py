@@ -9,12 +9,15 @@ from sixdof.camera import Intrinsics, crop_image, object_crop_window
 from sixdof.geometry import apply_pose_change, make_pose, pose_change_between, random_rotations
 from sixdof.synth import (
     SYNTH_CAMERA,
+    HandSprites,
     PairSpec,
     channel_sums,
     crop_windows,
     decode_labels,
     edge_occluder,
     encode_labels,
+    hand_sprite_bank,
+    hold_batch,
     kinect_depth_resolution,
     make_pairs,
     occlude_batch,
@@ -403,3 +406,57 @@ def test_occlude_batch_is_deterministic_and_respects_its_probability():
     touched = (b1["depth_b"] < 0).any(axis=(1, 2))
     assert touched.sum() <= k1 and b1["depth_b"].dtype == np.float16
     assert occlude_batch(np.random.default_rng(3), batch(), 0.0, 0.8) == 0
+
+
+@pytest.fixture(scope="module")
+def hand_bank(tmp_path_factory):
+    from sixdof.render import get_renderer
+
+    path = tmp_path_factory.mktemp("hands") / "hands.npz"
+    info = hand_sprite_bank(path, 32, seed=4, renderer=get_renderer())
+    assert info == {"sprites": 24, "lights": 4, "size_px": 32}
+    return path
+
+
+def test_the_hand_bank_round_trips_and_a_bad_file_is_named(hand_bank, tmp_path):
+    bank = HandSprites.load(hand_bank)
+    assert bank.rgb.shape == (24, 4, 32, 32, 3) and bank.rgb.dtype == np.uint8 and bank.size_px == 32
+    assert bank.mask.any(axis=(1, 2)).all() and (bank.depth[~bank.mask] == 0).all()
+    # relative to the palm: a hand and forearm spans a few centimetres either side of it
+    assert 0.01 < np.abs(bank.depth[bank.mask]).max() < 0.3
+    bank.save(tmp_path / "again.npz")
+    back = HandSprites.load(tmp_path / "again.npz")
+    assert all((getattr(back, k) == getattr(bank, k)).all() for k in ("rgb", "depth", "mask"))
+    (tmp_path / "bad.npz").write_bytes(b"not a bank")
+    with pytest.raises(ValueError, match=r"bad\.npz: not a hand-sprite bank"):
+        HandSprites.load(tmp_path / "bad.npz")
+    np.savez(tmp_path / "short.npz", rgb=bank.rgb[:3], depth=bank.depth, mask=bank.mask)
+    with pytest.raises(ValueError, match=r"short\.npz: inconsistent hand-sprite bank"):
+        HandSprites.load(tmp_path / "short.npz")
+
+
+def test_hold_batch_puts_the_palm_where_asked_and_only_in_front(hand_bank):
+    bank = HandSprites.load(hand_bank)
+    S, n = 32, 300
+    wall = np.full((n, S, S), 0.4, np.float16)                     # everything far behind the palm
+    batch = {"rgb_b": np.full((n, S, S, 3), 7, np.uint8), "depth_b": wall.copy()}
+    k = hold_batch(np.random.default_rng(0), batch, bank, 0.5, (0.05, 0.05))
+    assert 110 <= k <= 190                                          # ~150 of 300
+    d = batch["depth_b"].astype(np.float32)
+    hand = d < 0.39
+    assert batch["depth_b"].dtype == np.float16 and hand.any(axis=(1, 2)).sum() <= k
+    assert ((batch["rgb_b"] != 7).any(axis=-1) <= hand).all()       # colour changes only where the hand is
+    # palm 50 mm in front of the origin: the hand's pixels lie within its own extent of -0.05 m
+    extent = np.abs(bank.depth[bank.mask]).max()
+    assert (d[hand] >= -0.05 - extent - 1e-3).all() and (d[hand] <= -0.05 + extent + 1e-3).all()
+    # a hand never lands behind what is there: in front of a surface at -0.2 m, a palm at 0-10 mm
+    near = {"rgb_b": np.full((20, S, S, 3), 7, np.uint8), "depth_b": np.full((20, S, S), -0.2, np.float16)}
+    hold_batch(np.random.default_rng(1), near, bank, 1.0, (0.0, 0.01))
+    assert (near["depth_b"] <= np.float16(-0.2)).all()
+    # deterministic for a seed; probability 0 touches nothing; the sprite size must match
+    again = {"rgb_b": np.full((n, S, S, 3), 7, np.uint8), "depth_b": wall.copy()}
+    assert hold_batch(np.random.default_rng(0), again, bank, 0.5, (0.05, 0.05)) == k and (again["depth_b"] == batch["depth_b"]).all()
+    assert hold_batch(np.random.default_rng(0), {"rgb_b": batch["rgb_b"][:4].copy(), "depth_b": wall[:4].copy()}, bank, 0.0, (0, 0.1)) == 0
+    with pytest.raises(ValueError, match="hand sprites of 32 px for 16 px"):
+        hold_batch(np.random.default_rng(0), {"rgb_b": np.zeros((2, 16, 16, 3), np.uint8),
+                                              "depth_b": np.zeros((2, 16, 16), np.float16)}, bank, 1.0, (0, 0.1))

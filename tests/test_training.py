@@ -6,7 +6,7 @@ import pytest
 import torch
 from safetensors.torch import load_file
 
-from sixdof.plan import dataset_name, model_plan, parse_dataset_name
+from sixdof.plan import HAND_BANK, dataset_name, model_plan, parse_dataset_name
 from sixdof.synth import PairSpec, synthesize
 from sixdof.training import OUTPUTS, PairData, _evaluate, learning_rate, load_model, output_correlations, train_model
 
@@ -147,6 +147,14 @@ def test_a_pretrained_plan_fine_tunes_and_uses_the_generic_model():
     assert all(plan[m]["occluder"] == occ for m in ("specific_a", "multi", "loo_b")) and "occluder" not in plan["generic"]
     off = model_plan(models, synth, {**train_cfg, "finetune_occluder": {**occ, "probability": 0}}, ["a", "b"], ["x", "y"])
     assert not any("occluder" in m for m in off.values())
+    hands = {"probability": 0.5, "palm_mm": [0, 120]}
+    plan = model_plan(models, synth, {**train_cfg, "finetune_hands": hands}, ["a", "b"], ["x", "y"])
+    assert all(plan[m]["hands"] == {"bank": HAND_BANK, **hands} for m in ("specific_a", "multi", "loo_b"))
+    assert "hands" not in plan["generic"]
+    assert not any("hands" in m for m in model_plan(models, synth, {**train_cfg, "finetune_hands": {**hands, "probability": 0}},
+                                                    ["a", "b"], ["x", "y"]).values())
+    assert not any("hands" in m for m in model_plan(models, synth, {**train_cfg, "init": "scratch", "finetune_hands": hands},
+                                                    ["a", "b"], ["x", "y"]).values())
 
 
 def test_the_occluder_enters_the_training_hash_only_when_used():
@@ -158,6 +166,26 @@ def test_the_occluder_enters_the_training_hash_only_when_used():
     assert "occluder" not in base and config_hash(training_config(*args, {"probability": 0.0, "max_fraction": 0.8})) == config_hash(base)
     used = training_config(*args, {"probability": 0.25, "max_fraction": 0.8})
     assert used["occluder"] == {"probability": 0.25, "max_fraction": 0.8} and config_hash(used) != config_hash(base)
+    hands = {"bank": "h.npz", "probability": 0.5, "palm_mm": [0, 120]}
+    assert config_hash(training_config(*args, None, {**hands, "probability": 0.0})) == config_hash(base)
+    with_hands = training_config(*args, None, hands)
+    assert with_hands["hands"] == hands and config_hash(with_hands) not in (config_hash(base), config_hash(used))
+
+
+def test_fine_tuning_with_holding_hands_runs_and_is_recorded(store, tmp_path):
+    from sixdof.synth import hand_sprite_bank
+
+    net = {"architecture": "garon2018", "width": 0.25}
+    from sixdof.render import get_renderer
+
+    hand_sprite_bank(tmp_path / "hands.npz", 32, seed=0, renderer=get_renderer())
+    train_model([store], tmp_path / "pre", net, epochs=1, batch_size=16, seed=0)
+    hands = {"bank": str(tmp_path / "hands.npz"), "probability": 1.0, "palm_mm": [0, 120]}
+    s = train_model([store], tmp_path / "ft", net, epochs=1, batch_size=16, seed=0, init_model=tmp_path / "pre", hands=hands)
+    plain = train_model([store], tmp_path / "ft0", net, epochs=1, batch_size=16, seed=0, init_model=tmp_path / "pre")
+    _, meta = load_model(tmp_path / "ft")
+    assert meta["training"]["hands"] == hands and s["config_hash"] != plain["config_hash"]
+    assert s["history"][0]["train_loss"] != plain["history"][0]["train_loss"]     # the inputs did change
 
 
 def test_fine_tuning_with_the_occluder_runs_and_is_recorded(store, tmp_path):

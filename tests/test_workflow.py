@@ -287,11 +287,14 @@ def test_tiny_fine_tuning_from_a_pretrained_model(tiny_run):
     jobs = job_counts(run_snakemake(["train", "-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "pre.yaml"],
                                     cwd=workdir).stdout)
     assert jobs["train_model"] == 3 and jobs["models_report"] == 1     # specific_lego, multi, loo_lego
+    assert jobs["synth_hands"] == 1                                    # the fine-tuning hands' sprite bank
     run_snakemake(["results/models/specific_lego", "--cores", "1", "--configfile", "config/tiny.yaml", "pre.yaml"],
                   cwd=workdir)
     _, meta = load_model(workdir / "results/models/specific_lego")
     _, pre = load_model(workdir / "pre/generic")
     assert meta["training"]["init"]["model"] == "pre/generic" and meta["training"]["lr"] == 0.0002
+    assert meta["training"]["hands"] == {"bank": "results/synth/hands.npz", "probability": 0.75, "palm_mm": [0, 120]}  # config.yaml
+    assert "hands" not in pre["training"]
     assert meta["training"]["init"]["config_hash"] == pre["training"]["config_hash"] and meta["mean"] == pre["mean"]
     # the generic tracker reads the pretrained folder: its jobs wait for no training
     proc = run_snakemake(["results/predictions/generic/lego/occlusion_0.parquet", "-n", "--quiet", "rules",

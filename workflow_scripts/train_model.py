@@ -13,7 +13,7 @@ with log_to(snakemake.log[0]) as log:
                           val_fraction=t["val_fraction"], seed=p.seed, max_pairs_per_epoch=t["max_pairs_per_epoch"],
                           checkpoint_dir=p.checkpoint_dir, device=t["device"], curve_png=snakemake.output.curve, log=log,
                           lr_schedule=t["lr_schedule"], init_model=snakemake.input.init[0] if snakemake.input.init else None,
-                          occluder=p.plan.get("occluder"))
+                          occluder=p.plan.get("occluder"), hands=p.plan.get("hands"))
     shutil.rmtree(p.checkpoint_dir, ignore_errors=True)  # the model is saved: nothing left to resume
     log.info("best epoch %d, validation loss %.4f, %d train / %d validation pairs on %s", summary["best_epoch"],
              summary["best_val_loss"], summary["n_train"], summary["n_val"], summary["device"])

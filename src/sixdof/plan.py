@@ -73,6 +73,10 @@ def dataset_spec(name: str, synth_cfg: dict) -> dict:
             "margin": s["margin"], "radius_m": list(s["radius_m"]), "augment": dict(s["augment"])}
 
 
+# the hand-sprite bank of the fine-tuning hands (rule synth_hands, sixdof.synth.hand_sprite_bank)
+HAND_BANK = "results/synth/hands.npz"
+
+
 def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: list, others: list) -> dict:
     """Every model to train: name -> ``{"datasets": [...], "network": {...}, "lr": ..., "role": ...}``.
 
@@ -86,7 +90,8 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
 
     With ``train.init: pretrained``, ``specific``, ``multi`` and ``loo`` models carry
     ``init`` = ``train.pretrained`` (they are fine-tuned from it, at ``train.finetune_lr``, with
-    ``occluder`` = ``train.finetune_occluder`` when its probability is above 0), and ``generic`` carries
+    ``occluder`` = ``train.finetune_occluder`` and ``hands`` = ``train.finetune_hands`` with the
+    sprite bank :data:`HAND_BANK` when their probability is above 0), and ``generic`` carries
     ``use`` = ``train.pretrained``: it is not trained by this run (:func:`model_dir`)."""
     s = synth_cfg
     base = (s["sampler"], s["dt_mm"], s["dr_deg"])
@@ -103,6 +108,10 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
             occluder = train_cfg.get("finetune_occluder") or {}
             if occluder.get("probability", 0) > 0:
                 plan[name]["occluder"] = dict(occluder)
+            hands = train_cfg.get("finetune_hands") or {}
+            if hands.get("probability", 0) > 0:
+                plan[name]["hands"] = {"bank": HAND_BANK, "probability": hands["probability"],
+                                       "palm_mm": list(hands["palm_mm"])}
         if pretrained and role == "generic":
             plan[name]["use"] = pretrained
 

@@ -374,8 +374,10 @@ class Backgrounds:
 
 class HandSprites:
     """A bank of rendered hand-and-forearm crops (the simulator's hand mesh) at random orientations,
-    each shaded under ``lights`` random lights (:func:`random_lights`), pasted as occluders
-    0-500 mm in front of the object."""
+    each shaded under ``lights`` random lights (:func:`random_lights`), pasted as occluders in
+    front of the object (:meth:`paste`). :meth:`save` / :meth:`load` keep a bank in a ``.npz``
+    file (``rgb`` (n, lights, S, S, 3) uint8, ``depth`` (n, S, S) float32 m relative to the palm,
+    ``mask`` (n, S, S) bool), for the fine-tuning hands (:func:`hold_batch`)."""
 
     def __init__(self, renderer, rng, n: int = 24, S: int = 64, lights: int = 4):
         from .scene import hand
@@ -391,15 +393,44 @@ class HandSprites:
         self.rgb = shade(albedo[rep], depth[rep], [crops[i] for i in rep], srgb=srgb, **L).reshape(n, lights, S, S, 3)
         self.depth = np.where(self.mask, depth - 0.5, 0.0).astype(np.float32)  # relative to the palm
 
-    def paste(self, rng, rgb, rel_depth):
-        """Paste one random hand over ``rgb`` / ``rel_depth`` (relative to the object), in place."""
+    def save(self, path) -> None:
+        """Write the bank to ``path`` (``.npz``, atomically)."""
+        with atomic.atomic_path(path) as tmp:
+            with open(tmp, "wb") as f:
+                np.savez_compressed(f, rgb=self.rgb, depth=self.depth, mask=self.mask)
+
+    @classmethod
+    def load(cls, path):
+        """A bank written by :meth:`save`; ``ValueError`` naming the file when it is not one."""
+        path = Path(path)
+        try:
+            with np.load(path) as f:
+                rgb, depth, mask = f["rgb"], f["depth"], f["mask"].astype(bool)
+        except (OSError, KeyError, ValueError) as exc:
+            raise ValueError(f"{path}: not a hand-sprite bank (rgb, depth, mask): {exc}") from None
+        n, S = len(mask), mask.shape[-1]
+        if rgb.shape[:1] + rgb.shape[2:] != (n, S, S, 3) or depth.shape != mask.shape or mask.shape[1:] != (S, S) or n == 0:
+            raise ValueError(f"{path}: inconsistent hand-sprite bank: rgb {rgb.shape}, depth {depth.shape}, mask {mask.shape}")
+        bank = cls.__new__(cls)
+        bank.rgb, bank.depth, bank.mask = rgb, depth.astype(np.float32), mask
+        return bank
+
+    @property
+    def size_px(self) -> int:
+        return int(self.mask.shape[-1])
+
+    def paste(self, rng, rgb, rel_depth, palm_m=(0.05, FAR_M)):
+        """Paste one random hand over ``rgb`` / ``rel_depth`` (relative to the object), in place:
+        scaled to :math:`U(0.4, 1) S`, centred on a uniform pixel, its palm
+        :math:`U(palm\\_m)` in front of the object's origin (default 50-500 mm); a hand pixel
+        replaces only what lies behind it."""
         S = rgb.shape[0]
         k = int(rng.integers(len(self.mask)))
         size = int(rng.uniform(0.4, 1.0) * S)
         col = cv2.resize(self.rgb[k, int(rng.integers(self.rgb.shape[1]))], (size, size), interpolation=cv2.INTER_NEAREST)
         dep = cv2.resize(self.depth[k], (size, size), interpolation=cv2.INTER_NEAREST)
         msk = cv2.resize(self.mask[k].astype(np.uint8), (size, size), interpolation=cv2.INTER_NEAREST).astype(bool)
-        dep = dep - rng.uniform(0.05, FAR_M)                      # the palm 50-500 mm in front
+        dep = dep - rng.uniform(*palm_m)                          # the palm in front of the object
         cy, cx = rng.integers(0, S, 2)
         r0, c0 = cy - size // 2, cx - size // 2
         rs, cs = slice(max(0, r0), min(S, r0 + size)), slice(max(0, c0), min(S, c0 + size))
@@ -499,6 +530,38 @@ def occlude_batch(rng, batch: dict, probability: float, max_fraction: float) -> 
         if edge_occluder(rng, rgb, depth, batch["mask_b"][i], rng.uniform(0.0, max_fraction), texture):
             batch["depth_b"][i] = depth
             count += 1
+    return count
+
+
+def hand_sprite_bank(out_npz, crop_px: int, seed: int, renderer=None) -> dict:
+    """Render the :class:`HandSprites` bank of the fine-tuning hands (:func:`hold_batch`) at the
+    pairs' crop size, from ``default_rng([seed, 2**31])``, and save it to ``out_npz``; ``renderer``
+    defaults to this process's without multisampling, as the synthesis workers render."""
+    from .render import get_renderer
+
+    renderer = renderer if renderer is not None else get_renderer(msaa=False)
+    bank = HandSprites(renderer, np.random.default_rng([seed, 2**31]), S=int(crop_px))
+    bank.save(out_npz)
+    return {"sprites": int(len(bank.mask)), "lights": int(bank.rgb.shape[1]), "size_px": bank.size_px}
+
+
+def hold_batch(rng, batch: dict, hands: HandSprites, probability: float, palm_m) -> int:
+    """A holding hand on image B of each pair of a training batch (``rgb_b``, ``depth_b``), in
+    place, with ``probability``: :meth:`HandSprites.paste` with the palm :math:`U(palm\\_m)` in
+    front of the object's origin (a hand in contact with the object, as in the interaction
+    captures, where the synthesis's hands stand 50-500 mm in front). Returns the number of
+    pairs given a hand."""
+    S = batch["rgb_b"].shape[1]
+    if hands.size_px != S:
+        raise ValueError(f"hand sprites of {hands.size_px} px for {S} px training pairs")
+    count = 0
+    for i in range(len(batch["rgb_b"])):
+        if rng.random() >= probability:
+            continue
+        depth = batch["depth_b"][i].astype(np.float32)
+        hands.paste(rng, batch["rgb_b"][i], depth, palm_m)
+        batch["depth_b"][i] = depth
+        count += 1
     return count
 
 

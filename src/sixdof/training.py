@@ -29,9 +29,10 @@ import torch
 
 from . import atomic
 from .closed_loop import validation_mask
+from .geometry import mm_to_m
 from .hashing import config_hash
 from .networks import build
-from .synth import CHANNELS, FAR_M, occlude_batch, open_pairs, stats_from_sums
+from .synth import CHANNELS, FAR_M, HandSprites, hold_batch, occlude_batch, open_pairs, stats_from_sums
 
 MODEL_FORMAT = "sixdof-model"
 MODEL_FORMAT_VERSION = 1
@@ -272,18 +273,20 @@ def learning_rate(step: int, total_steps: int, lr: float, schedule: str = "cosin
 
 
 def training_config(stores, pairs, network, epochs, batch_size, lr, weight_decay, val_fraction, seed,
-                    max_pairs_per_epoch, lr_schedule, occluder=None) -> dict:
+                    max_pairs_per_epoch, lr_schedule, occluder=None, hands=None) -> dict:
     """What a training run depends on, as hashed into its checkpoints and ``model.json``
     (``training.config_hash``): the store paths and the recipe of each store (``pairs``: object,
     n_pairs, seed, :class:`sixdof.synth.PairSpec` fields), the network with its input size, and
-    every optimisation setting. ``occluder`` (the training-time edge occluder, :func:`train_model`)
-    enters only when used, so that a run without it keeps the hash it had before the setting
-    existed (the committed pretrained model's)."""
+    every optimisation setting. ``occluder`` (the training-time edge occluder) and ``hands`` (the
+    training-time holding hands, :func:`train_model`) enter only when used, so that a run without
+    them keeps the hash it had before the settings existed (the committed pretrained model's)."""
     cfg = {"stores": [str(x) for x in stores], "pairs": pairs, "network": network, "epochs": epochs,
            "batch_size": batch_size, "lr": lr, "weight_decay": weight_decay, "val_fraction": val_fraction, "seed": seed,
            "max_pairs_per_epoch": max_pairs_per_epoch, "lr_schedule": lr_schedule}
     if occluder and occluder.get("probability", 0) > 0:
         cfg["occluder"] = dict(occluder)
+    if hands and hands.get("probability", 0) > 0:
+        cfg["hands"] = dict(hands)
     return cfg
 
 
@@ -309,13 +312,13 @@ def planned_training_config(config: dict, model: str) -> dict:
     return training_config([f"results/synth/{d}.zarr" for d in m["datasets"]], pairs, network, t["epochs"],
                            t["batch_size"], m["lr"], t["weight_decay"], t["val_fraction"],
                            derive_seed(config["seed"], f"train:{model}"), t["max_pairs_per_epoch"], t["lr_schedule"],
-                           m.get("occluder"))
+                           m.get("occluder"), m.get("hands"))
 
 
 def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 64, lr: float = 1e-3,
                 weight_decay: float = 1e-6, val_fraction: float = 0.1, seed: int = 0, max_pairs_per_epoch=None,
                 checkpoint_dir=None, device: str = "auto", curve_png=None, log=None, stop_after_epoch=None,
-                lr_schedule: str = "cosine", init_model=None, occluder=None) -> dict:
+                lr_schedule: str = "cosine", init_model=None, occluder=None, hands=None) -> dict:
     """Train ``network`` (:func:`sixdof.networks.build` spec, its ``input_px`` the stores' crop size)
     on the pair ``stores``; keep the best epoch by validation loss; save it to ``out_dir``.
     ``checkpoint_dir`` holds the resumable state; ``stop_after_epoch`` ends the run early (for
@@ -325,14 +328,19 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
     its input normalisation is kept. ``occluder``: ``{"probability", "max_fraction"}`` of the
     training-time straight-edged occluder on image B (:func:`sixdof.synth.occlude_batch`, drawn
     from ``default_rng([seed, epoch, 1])``; validation pairs are never occluded), or None.
+    ``hands``: ``{"bank", "probability", "palm_mm"}``, a holding hand from the sprite bank file
+    ``bank`` (:func:`sixdof.synth.hand_sprite_bank`) pasted on image B of ``probability`` of the
+    training pairs, its palm ``U(palm_mm)`` in front of the object (:func:`sixdof.synth.hold_batch`,
+    drawn from ``default_rng([seed, epoch, 2])``, after the occluder's draws), or None.
     Returns the training summary."""
     dev = select_device(device)
     data = PairData(stores, val_fraction, seed)
     network = {**network, "input_px": data.crop_px}
     pairs = [{k: dict(g.attrs)[k] for k in ("object", "n_pairs", "seed", "spec")} for g in data.groups]
     config = training_config(data.paths, pairs, network, epochs, batch_size, lr, weight_decay, val_fraction, seed,
-                             max_pairs_per_epoch, lr_schedule, occluder)
-    occluder = config.get("occluder")
+                             max_pairs_per_epoch, lr_schedule, occluder, hands)
+    occluder, hands = config.get("occluder"), config.get("hands")
+    bank = HandSprites.load(hands["bank"]) if hands else None
     torch.manual_seed(seed)
     torch.use_deterministic_algorithms(True, warn_only=True)
     net = build(network).to(dev)
@@ -368,6 +376,7 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
         net.train()
         rng = np.random.default_rng([seed, epoch])
         occ_rng = np.random.default_rng([seed, epoch, 1])
+        hand_rng = np.random.default_rng([seed, epoch, 2])
         t0, total, n = time.perf_counter(), 0.0, 0
         bar = tqdm(data.batches("train", batch_size, rng, max_pairs_per_epoch), desc=f"epoch {epoch + 1}/{epochs}",
                    unit="batch", mininterval=5.0, file=None)
@@ -379,6 +388,8 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
                 if "mask_b" not in b:
                     raise ValueError(f"train.finetune_occluder needs the object masks of pair format 2: {data.paths}")
                 occlude_batch(occ_rng, b, occluder["probability"], occluder["max_fraction"])
+            if hands:
+                hold_batch(hand_rng, b, bank, hands["probability"], mm_to_m(np.asarray(hands["palm_mm"], float)))
             xa, xb, y = to_tensors(b, mean, std, dev)
             loss = torch.nn.functional.mse_loss(net(xa, xb), y)
             opt.zero_grad(set_to_none=True)

@@ -281,6 +281,20 @@ properties:
         properties:
           probability: {type: number, minimum: 0, maximum: 1, default: 0.0, description: Share of training pairs occluded (0 = off).}
           max_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.8, description: "Each occluded pair loses U(0, max_fraction) of its object's pixels."}
+      finetune_hands:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "A holding hand pasted on image B at fine-tuning time (sixdof.synth.hold_batch, sprites from results/synth/hands.npz): its palm U(palm_mm) in front of the object's origin, where the synthesis's hand sprites stand 50-500 mm in front. In the interaction captures the hand holds the object: at the ground-truth pose 19-31 % of the object's pixels read 15 mm or more in front of it in the rotation kind (dragon, dog), and the models fine-tuned without these hands moved the estimate 7-12 mm towards the camera per network step there (dragon, dog). The pretrained generic model was made without them (docs/training_pairs.md)."
+        properties:
+          probability: {type: number, minimum: 0, maximum: 1, default: 0.0, description: Share of training pairs given a holding hand (0 = off).}
+          palm_mm:
+            type: array
+            items: {type: number}
+            minItems: 2
+            maxItems: 2
+            default: [0, 120]
+            description: Range of the palm's distance in front of the object's origin (mm), drawn uniformly.
       pretrained: {type: string, default: data/pretrained/generic, description: "The pretrained generic model (a saved model folder) that train.init: pretrained starts from."}
       lr_schedule: {type: string, enum: [cosine, constant], default: cosine, description: "Learning rate per optimiser step: a 2 % linear warm-up then a cosine decay to 0 over all epochs, or constant (sixdof.training.learning_rate)."}
       weight_decay: {type: number, minimum: 0, default: 1.0e-6}

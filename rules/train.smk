@@ -64,6 +64,7 @@ rule closed_loop:
     params:
         max_iterations=config["evaluate"]["max_iterations"],
         pairs=config["evaluate"]["closed_loop_pairs"],
+        pose_samples=config["evaluate"]["pose_samples"],
     log:
         "logs/train/closed_loop/{model}/{object}.log",
     benchmark:

@@ -104,6 +104,18 @@ def test_the_closed_loop_on_held_out_pairs(tmp_path, data_dir):
     assert np.isclose(res["curve"][0]["median_deg"], np.median(np.degrees(np.linalg.norm(delta[:, 3:], axis=1))),
                       rtol=1e-3)
     assert all(np.isfinite(c["score"]) for c in res["curve"])
+    # the tracker's pose samples: K starts about the estimate, the mean of their results; with
+    # zero offsets the K starts are one pose, so the curve is the single prediction's (pair i's
+    # starts must meet pair i's observation)
+    same = run_closed_loop(tmp_path / "m", tmp_path / "a.zarr", mesh, 0.12, 2, n_pairs=100,
+                           pose_samples={"count": 4, "mm": 0.0, "deg": 0.0})
+    assert same["pose_samples"] == 4 and res["pose_samples"] == 1
+    for a, b in zip(same["curve"], res["curve"]):
+        # (float32 network outputs differ in the last bits between batch sizes)
+        assert np.isclose(a["median_mm"], b["median_mm"], atol=0.01) and np.isclose(a["median_deg"], b["median_deg"], atol=0.01)
+    spread = run_closed_loop(tmp_path / "m", tmp_path / "a.zarr", mesh, 0.12, 2, n_pairs=100,
+                             pose_samples={"count": 4, "mm": 5.0, "deg": 5.0})
+    assert spread["curve"][0] == res["curve"][0] and spread["curve"][1]["median_mm"] != res["curve"][1]["median_mm"]
     assert run_closed_loop(tmp_path / "m", tmp_path / "b.zarr", mesh, 0.12, 1, n_pairs=100)["pairs"] == 32
     synthesize(tmp_path / "c.zarr", "lego", mesh, 0.12, 8, PairSpec(crop_px=32, dt_m=0.03), seed=0, processes=1,
                chunk_pairs=8)

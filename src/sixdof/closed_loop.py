@@ -14,7 +14,8 @@ object, on pairs the model never trained on:
 - the loop, as the tracker runs it: the estimate starts at pose A of the pair; each iteration
   renders the object at the estimate in the pair's crop window, compares it with the pair's
   observation B (its depth re-referenced to the estimate's depth, as the tracker does), and
-  applies the predicted change. The window stays the one of pose A, where the tracker would move
+  applies the predicted change; with the tracker's pose samples (``evaluate.pose_samples``) it
+  does so from each of the K poses about the estimate and takes the mean of the K results. The window stays the one of pose A, where the tracker would move
   it with the estimate (a few pixels);
 - the score of ``k`` iterations: the median over pairs of
   :math:`e_t(k) / \\Delta t + e_R(k) / \\Delta r` (translation error over Dt, geodesic rotation
@@ -86,16 +87,21 @@ def choose_iterations(scores) -> int:
 
 
 def run_closed_loop(model_dir, store, mesh_path, width_m: float, max_iterations: int = 3, n_pairs: int = 256,
-                    device: str = "cpu") -> dict:
+                    device: str = "cpu", pose_samples: dict | None = None) -> dict:
     """The closed loop (module docstring) of the model in ``model_dir`` on held-out pairs of
-    ``store`` (object mesh ``mesh_path``, width ``width_m``). Returns the curve: per ``k`` in
-    ``0..max_iterations`` the median translation (mm) and rotation (degrees) errors and the score,
-    and the chosen ``iterations``."""
+    ``store`` (object mesh ``mesh_path``, width ``width_m``). ``pose_samples``
+    (``{"count", "mm", "deg"}``, ``evaluate.pose_samples``): each iteration starts from the
+    tracker's K poses about the estimate and takes the mean of their K results, as
+    :class:`sixdof.trackers.render_compare.DeepTracker` does; None or a count of 1 is the single
+    prediction. Returns the curve: per ``k`` in ``0..max_iterations`` the median translation (mm)
+    and rotation (degrees) errors and the score, and the chosen ``iterations``."""
     import torch
 
     from .meshes import crop_mesh, load_mesh
     from .networks import for_inference
     from .render import crop_renderer
+    from .geometry import mean_pose, mm_to_m
+    from .trackers.render_compare import pose_sample_offsets
     from .training import input_tensors, load_model
 
     net, meta = load_model(model_dir, device)
@@ -129,36 +135,46 @@ def run_closed_loop(model_dir, store, mesh_path, width_m: float, max_iterations:
     if not r.has_mesh(key):
         r.add_mesh(key, crop_mesh(load_mesh(mesh_path), S))
     srgb = r.albedo_is_srgb(key)
+    ps = pose_samples or {"count": 1, "mm": 0.0, "deg": 0.0}
+    offsets = pose_sample_offsets(int(ps["count"]), mm_to_m(ps["mm"]), np.deg2rad(ps["deg"]))
+    K, n = len(offsets), len(idx)
+    # pair i's K starts are rows i*K .. i*K + K - 1, all in pair i's window and against its B
+    crops_k = [c for c in crops for _ in range(K)]
+    a_z, rgb_bk, dep_bk = np.repeat(T_a[:, 2, 3], K), np.repeat(rgb_b, K, 0), np.repeat(dep_b, K, 0)
     est = T_a.copy()
     err_t, err_r = [translation_error_m(est, T_b)], [rotation_error_deg(est, T_b)]
     for _ in range(int(max_iterations)):
-        alb, dep, _ = r.render_tiles(key, est, crops)
-        z = est[:, 2, 3]
+        starts = apply_pose_change(np.repeat(est, K, 0), np.tile(offsets[:, :3], (n, 1)), np.tile(offsets[:, 3:], (n, 1)))
+        alb, dep, _ = r.render_tiles(key, starts, crops_k)
+        z = starts[:, 2, 3]
         # B's depth is stored relative to pose A's depth (clipped, so not back to metres): shift it
-        shift = (T_a[:, 2, 3] - z)[:, None, None]
-        d_b = np.where(dep_b < FAR_M, np.clip(dep_b + shift, -FAR_M, FAR_M), FAR_M).astype(np.float32)
-        rgb_a, d_a = rendered_image(alb, dep, crops, z[:, None, None], srgb)
-        xa, xb = input_tensors(rgb_a, d_a, rgb_b, d_b, meta["mean"], meta["std"], device)
+        shift = (a_z - z)[:, None, None]
+        d_b = np.where(dep_bk < FAR_M, np.clip(dep_bk + shift, -FAR_M, FAR_M), FAR_M).astype(np.float32)
+        rgb_a, d_a = rendered_image(alb, dep, crops_k, z[:, None, None], srgb)
+        xa, xb = input_tensors(rgb_a, d_a, rgb_bk, d_b, meta["mean"], meta["std"], device)
         with torch.inference_mode():
             y = net(xa, xb).cpu().numpy()
         d_t, rv = decode_labels(y, dt_m, np.deg2rad(dr_deg))
-        est = apply_pose_change(est, d_t, rv)
+        moved = apply_pose_change(starts, d_t, rv).reshape(n, K, 4, 4)
+        est = moved[:, 0] if K == 1 else np.stack([mean_pose(m) for m in moved])
         err_t.append(translation_error_m(est, T_b))
         err_r.append(rotation_error_deg(est, T_b))
     scores = iteration_scores(err_t, err_r, dt_m, dr_deg)
     return {"model": str(model_dir), "store": str(store), "object": attrs["object"], "pairs": int(len(idx)),
+            "pose_samples": K,
             "iterations": choose_iterations(scores[1:]),
             "curve": [{"k": k, "median_mm": float(np.median(m_to_mm(err_t[k]))), "median_deg": float(np.median(err_r[k])),
                        "score": float(scores[k])} for k in range(len(scores))]}
 
 
 def run_closed_loop_job(model_dir, store, mesh_path, info_json, out_json, max_iterations: int, n_pairs: int,
-                        log=None) -> dict:
+                        log=None, pose_samples: dict | None = None) -> dict:
     """The ``closed_loop`` job: :func:`run_closed_loop` on one object, written atomically to ``out_json``."""
     import torch
 
     torch.set_num_threads(1)
-    res = run_closed_loop(model_dir, store, mesh_path, read_json(info_json)["width_m"], max_iterations, n_pairs)
+    res = run_closed_loop(model_dir, store, mesh_path, read_json(info_json)["width_m"], max_iterations, n_pairs,
+                          pose_samples=pose_samples)
     atomic.write_text(out_json, json.dumps(res, indent=2) + "\n")
     if log is not None:
         for c in res["curve"]:

@@ -97,10 +97,10 @@ def run_closed_loop(model_dir, store, mesh_path, width_m: float, max_iterations:
     and rotation (degrees) errors and the score, and the chosen ``iterations``."""
     import torch
 
+    from .geometry import mean_pose, mm_to_m
     from .meshes import crop_mesh, load_mesh
     from .networks import for_inference
     from .render import crop_renderer
-    from .geometry import mean_pose, mm_to_m
     from .trackers.render_compare import pose_sample_offsets
     from .training import input_tensors, load_model
 

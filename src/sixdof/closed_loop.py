@@ -31,7 +31,7 @@ import numpy as np
 
 from . import atomic
 from .formats import read_json
-from .geometry import apply_pose_change, m_to_mm
+from .geometry import apply_pose_change, m_to_mm, mean_pose, mm_to_m
 from .metrics import rotation_error_deg, translation_error_m
 from .synth import FAR_M, SYNTH_CAMERA, crop_windows, decode_labels, open_pairs, rendered_image
 
@@ -97,7 +97,6 @@ def run_closed_loop(model_dir, store, mesh_path, width_m: float, max_iterations:
     and rotation (degrees) errors and the score, and the chosen ``iterations``."""
     import torch
 
-    from .geometry import mean_pose, mm_to_m
     from .meshes import crop_mesh, load_mesh
     from .networks import for_inference
     from .render import crop_renderer

@@ -331,7 +331,7 @@ def train_model(stores, out_dir, network: dict, epochs: int, batch_size: int = 6
     ``hands``: ``{"bank", "probability", "palm_mm"}``, a holding hand from the sprite bank file
     ``bank`` (:func:`sixdof.synth.hand_sprite_bank`) pasted on image B of ``probability`` of the
     training pairs, its palm ``U(palm_mm)`` in front of the object (:func:`sixdof.synth.hold_batch`,
-    drawn from ``default_rng([seed, epoch, 2])``, after the occluder's draws), or None.
+    drawn from ``default_rng([seed, epoch, 2])``, pasted after the occluder), or None.
     Returns the training summary."""
     dev = select_device(device)
     data = PairData(stores, val_fraction, seed)

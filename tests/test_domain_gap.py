@@ -22,6 +22,19 @@ def test_known_answers():
     assert s["object_pixels"] == 16 and s["images"] == 2
     assert s["mean_r"] == pytest.approx(20.0) and s["std_r"] == pytest.approx(10.0)
     assert s["hole_rate"] == pytest.approx(1 / 16) and s["near_background"] == pytest.approx(4 / 16)
+    assert np.isnan(s["covered"])                                     # no clean depth given
+    # the object alone would read 0.01 / -0.02 (as observed); a hand covers 3 pixels of image 1
+    # 40 mm in front and one 300 mm in front, one more only 10 mm in front (not counted), and the
+    # hole is not covered
+    clean = np.where(masks, rel, FAR_M)
+    clean[0, 0, 0] = 0.01
+    covered = rel.copy()
+    covered[1, 0:3, 0] -= 0.04
+    covered[1, 0, 1] -= 0.3
+    covered[1, 3, 0] -= 0.01
+    s = observation_stats(rgb, covered, masks, 0.1, FAR_M, clean)
+    assert s["covered"] == pytest.approx(4 / 16) and s["covered_near"] == pytest.approx(3 / 16)
+    assert s["hole_rate"] == pytest.approx(1 / 16)
 
 
 def test_pair_store_statistics_use_its_object_mask(tmp_path, data_dir):
@@ -29,9 +42,15 @@ def test_pair_store_statistics_use_its_object_mask(tmp_path, data_dir):
     for name, holes in (("none", 0.0), ("kinect", 1.0)):
         synthesize(tmp_path / f"{name}.zarr", "lego", data_dir / "objects/lego/model.ply", 0.12, 32,
                    PairSpec(crop_px=24, augment={**aug, "holes": holes}), seed=1, chunk_pairs=16, shard_chunks=1)
-    s = pair_stats(tmp_path / "none.zarr")
+    mesh = data_dir / "objects/lego/model.ply"
+    s = pair_stats(tmp_path / "none.zarr", mesh_path=mesh)
     # without the hole model, rendered object pixels all have depth, and nothing but the object is near its depth
     assert s["images"] == 32 and s["hole_rate"] == 0.0 and s["near_background"] == 0.0
     assert 0 < s["mean_r"] < 255
+    # the object rendered again at pose B is the observation itself: nothing covers it
+    assert s["covered"] == 0.0 == s["covered_near"] and np.isnan(pair_stats(tmp_path / "none.zarr")["covered"])
+    synthesize(tmp_path / "hands.zarr", "lego", mesh, 0.12, 32, PairSpec(crop_px=24, augment={**aug, "hand": 1.0}),
+               seed=1, chunk_pairs=16, shard_chunks=1)
+    assert pair_stats(tmp_path / "hands.zarr", mesh_path=mesh)["covered"] > 0.02
     # with it, about the captures' share of the object loses its depth (synth.KINECT_HOLES)
     assert 0.1 < pair_stats(tmp_path / "kinect.zarr")["hole_rate"] < 0.35

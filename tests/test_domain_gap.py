@@ -3,7 +3,7 @@ a real pair store (its object mask is the render's)."""
 import numpy as np
 import pytest
 
-from sixdof.domain_gap import observation_stats, pair_stats
+from sixdof.domain_gap import observation_stats, pair_stats, surface_steps
 from sixdof.synth import FAR_M, PairSpec, synthesize
 
 
@@ -33,8 +33,20 @@ def test_known_answers():
     covered[1, 0, 1] -= 0.3
     covered[1, 3, 0] -= 0.01
     s = observation_stats(rgb, covered, masks, 0.1, FAR_M, clean)
-    assert s["covered"] == pytest.approx(4 / 16) and s["covered_near"] == pytest.approx(3 / 16)
-    assert s["hole_rate"] == pytest.approx(1 / 16)
+    # every object pixel of these 4 x 4 images touches the silhouette: none is counted
+    assert np.isnan(s["covered"]) and s["hole_rate"] == pytest.approx(1 / 16)
+    # inside a larger object (8 x 8, a 2 cm step down its middle) the same cover counts; the
+    # pixels along the step and the silhouette are left out of both counts
+    obj = np.zeros((10, 10), bool)
+    obj[1:9, 1:9] = True
+    surface = np.where(obj, 0.0, FAR_M)
+    surface[:, 5:9] = np.where(obj[:, 5:9], 0.02, FAR_M)
+    assert surface_steps(surface, obj, 0.015).sum() == 28 + 12                    # the rim, and both sides of the step
+    seen = surface.copy()
+    seen[2:4, 2:4] -= 0.04                                                       # a fingertip 40 mm in front
+    seen[6, 6] -= 0.3                                                            # something 300 mm in front
+    s = observation_stats(np.zeros((1, 10, 10, 3), np.uint8), seen[None], obj[None], 0.1, FAR_M, surface[None])
+    assert s["covered"] == pytest.approx(5 / 24) and s["covered_near"] == pytest.approx(4 / 24)
 
 
 def test_pair_store_statistics_use_its_object_mask(tmp_path, data_dir):
@@ -47,10 +59,11 @@ def test_pair_store_statistics_use_its_object_mask(tmp_path, data_dir):
     # without the hole model, rendered object pixels all have depth, and nothing but the object is near its depth
     assert s["images"] == 32 and s["hole_rate"] == 0.0 and s["near_background"] == 0.0
     assert 0 < s["mean_r"] < 255
-    # the object rendered again at pose B is the observation itself: nothing covers it
-    assert s["covered"] == 0.0 == s["covered_near"] and np.isnan(pair_stats(tmp_path / "none.zarr")["covered"])
+    # the object rendered again at pose B is the observation itself: nothing covers it (up to the odd
+    # pixel where this process's renderer, with or without MSAA, rasterises differently)
+    assert s["covered"] < 0.002 and s["covered_near"] <= s["covered"] and np.isnan(pair_stats(tmp_path / "none.zarr")["covered"])
     synthesize(tmp_path / "hands.zarr", "lego", mesh, 0.12, 32, PairSpec(crop_px=24, augment={**aug, "hand": 1.0}),
                seed=1, chunk_pairs=16, shard_chunks=1)
-    assert pair_stats(tmp_path / "hands.zarr", mesh_path=mesh)["covered"] > 0.02
+    assert pair_stats(tmp_path / "hands.zarr", mesh_path=mesh)["covered"] > 0.05
     # with it, about the captures' share of the object loses its depth (synth.KINECT_HOLES)
     assert 0.1 < pair_stats(tmp_path / "kinect.zarr")["hole_rate"] < 0.35

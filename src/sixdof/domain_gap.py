@@ -10,7 +10,8 @@ For one observation (colour ``rgb`` uint8, relative depth ``rel`` in metres with
 - background near the object's depth: the share of :math:`B` whose depth lies within
   ``half_width_m`` of the object's centre depth, :math:`|rel| < w/2` (a supporting surface, a
   hand, clutter next to the object);
-- covered: the share of :math:`O` whose depth reads at least :data:`COVER_M` (15 mm) in front of
+- covered: the share of :math:`O`, less the pixels at a step of the object's own depth or its
+  silhouette (:func:`surface_steps`), whose depth reads at least :data:`COVER_M` (15 mm) in front of
   the object's own surface there, :math:`rel < clean - 0.015` with ``clean`` the relative depth of
   the object alone (a hand holding it, an occluder); covered near: the share of :math:`O` covered
   by something less than :data:`COVER_NEAR_M` (150 mm) in front of the surface,
@@ -36,6 +37,20 @@ STATS = ("mean_r", "mean_g", "mean_b", "std_r", "std_g", "std_b", "hole_rate", "
          "covered_near")
 COVER_M = 0.015        # in front of the object's surface by this much: something covers it
 COVER_NEAR_M = 0.15    # ... and by less than this: it is near the object (a hand holding it)
+
+
+def surface_steps(depth, mask, step_m: float) -> np.ndarray:
+    """The object pixels next to a step of the object's own depth: ``mask`` pixels whose depth
+    differs from one of their 4 neighbours by more than ``step_m``, or with a neighbour off the
+    object (its silhouette). There a one-pixel shift of the surface (another rasteriser, the
+    sensor's resampling) reads as something in front, so ``covered`` leaves them out."""
+    d = np.where(mask, np.asarray(depth, np.float64), np.inf)
+    p = np.pad(d, 1, constant_values=np.inf)
+    step = np.zeros(d.shape, bool)
+    for nb in (p[:-2, 1:-1], p[2:, 1:-1], p[1:-1, :-2], p[1:-1, 2:]):
+        with np.errstate(invalid="ignore"):
+            step |= ~(np.abs(nb - d) <= step_m)
+    return step & mask
 
 
 class _Pool:
@@ -68,9 +83,10 @@ class _Pool:
         self.near += int((np.abs(bg) < half_width_m).sum())
         self.images += 1
         if clean is not None:
-            on, surface = rel[obj], np.asarray(clean, np.float64)[obj]
+            inner = obj & ~surface_steps(clean, obj, COVER_M)
+            on, surface = rel[inner], np.asarray(clean, np.float64)[inner]
             cover = (on < far_m) & (on < surface - COVER_M)
-            self.n_clean += int(obj.sum())
+            self.n_clean += int(inner.sum())
             self.covered += int(cover.sum())
             self.covered_near += int((cover & (on > surface - COVER_NEAR_M)).sum())
 

@@ -33,7 +33,16 @@ from . import atomic
 from .formats import read_json
 from .geometry import apply_pose_change, m_to_mm, mean_pose, mm_to_m
 from .metrics import rotation_error_deg, translation_error_m
-from .synth import FAR_M, SYNTH_CAMERA, crop_windows, decode_labels, open_pairs, rendered_image
+from .synth import (
+    FAR_M,
+    SYNTH_CAMERA,
+    crop_windows,
+    decode_labels,
+    open_pairs,
+    pair_mesh_renderer,
+    rendered_image,
+    stored_pair_poses,
+)
 
 
 def validation_mask(n_pairs: int, seed: int, store_index: int, val_fraction: float) -> np.ndarray:
@@ -97,9 +106,7 @@ def run_closed_loop(model_dir, store, mesh_path, width_m: float, max_iterations:
     and rotation (degrees) errors and the score, and the chosen ``iterations``."""
     import torch
 
-    from .meshes import crop_mesh, load_mesh
     from .networks import for_inference
-    from .render import crop_renderer
     from .trackers.render_compare import pose_sample_offsets
     from .training import input_tensors, load_model
 
@@ -124,15 +131,10 @@ def run_closed_loop(model_dir, store, mesh_path, width_m: float, max_iterations:
     if len(idx) == 0:
         raise ValueError(f"{store}: no pair that {model_dir} has not trained on")
     S, dt_m, dr_deg = int(meta["crop_px"]), float(meta["dt_m"]), float(meta["dr_deg"])
-    T_a = g["T_a"][idx].astype(np.float64)
-    delta = g["delta"][idx].astype(np.float64)
-    T_b = apply_pose_change(T_a, delta[:, :3], delta[:, 3:])
+    T_a, T_b = stored_pair_poses(g, idx)
     rgb_b, dep_b = g["rgb_b"][idx], g["depth_b"][idx].astype(np.float32)
     crops = crop_windows(T_a, width_m, meta["margin"], SYNTH_CAMERA, S)
-    r = crop_renderer()
-    key = f"closed_loop:{mesh_path}@{S}"
-    if not r.has_mesh(key):
-        r.add_mesh(key, crop_mesh(load_mesh(mesh_path), S))
+    r, key = pair_mesh_renderer(mesh_path, S)
     srgb = r.albedo_is_srgb(key)
     ps = pose_samples or {"count": 1, "mm": 0.0, "deg": 0.0}
     offsets = pose_sample_offsets(int(ps["count"]), mm_to_m(ps["mm"]), np.deg2rad(ps["deg"]))

@@ -117,7 +117,7 @@ def pair_stats(pairs_zarr, n_max: int = 512, seed: int = 0, mesh_path=None) -> d
     chosen at random without replacement; with the object's ``mesh_path``, ``covered`` too (the
     object rendered again at pose B, in pose A's window, with the crop mesh the pairs were drawn
     with)."""
-    from .synth import FAR_M, SYNTH_CAMERA, crop_windows, open_pairs, relative_depth
+    from .synth import FAR_M, SYNTH_CAMERA, crop_windows, open_pairs, pair_mesh_renderer, relative_depth, stored_pair_poses
 
     g = open_pairs(pairs_zarr)
     n = int(g.attrs["n_pairs"])
@@ -125,17 +125,9 @@ def pair_stats(pairs_zarr, n_max: int = 512, seed: int = 0, mesh_path=None) -> d
     half = float(g.attrs["width_m"]) / 2.0
     cleans = None
     if mesh_path is not None:
-        from .geometry import apply_pose_change
-        from .meshes import crop_mesh, load_mesh
-        from .render import crop_renderer
-
         spec, S = g.attrs["spec"], int(g.attrs["spec"]["crop_px"])
-        T_a = g["T_a"][:][idx].astype(np.float64)
-        delta = g["delta"][:][idx].astype(np.float64)
-        T_b = apply_pose_change(T_a, delta[:, :3], delta[:, 3:])
-        r, key = crop_renderer(), f"domain_gap:{mesh_path}@{S}"
-        if not r.has_mesh(key):
-            r.add_mesh(key, crop_mesh(load_mesh(mesh_path), S))
+        T_a, T_b = stored_pair_poses(g, idx)
+        r, key = pair_mesh_renderer(mesh_path, S)
         crops = crop_windows(T_a, float(g.attrs["width_m"]), spec["margin"], SYNTH_CAMERA, S)
         _, dep, _ = r.render_tiles(key, T_b, crops, rgb=False)
         cleans = relative_depth(dep, T_a[:, 2, 3][:, None, None])

@@ -533,6 +533,26 @@ def occlude_batch(rng, batch: dict, probability: float, max_fraction: float) -> 
     return count
 
 
+def stored_pair_poses(group, idx):
+    """``(T_a, T_b)`` (n, 4, 4) float64 of the pairs ``idx`` of an open pair store: pose A as
+    stored, pose B = :func:`sixdof.geometry.apply_pose_change` (A, stored delta)."""
+    T_a = group["T_a"][idx].astype(np.float64)
+    delta = group["delta"][idx].astype(np.float64)
+    return T_a, apply_pose_change(T_a, delta[:, :3], delta[:, 3:])
+
+
+def pair_mesh_renderer(mesh_path, crop_px: int):
+    """``(renderer, key)``: the process's crop renderer with the object's crop mesh at ``crop_px``
+    (the mesh the pairs are drawn with), uploaded once."""
+    from .meshes import crop_mesh, load_mesh
+    from .render import crop_renderer
+
+    r, key = crop_renderer(), f"pairs:{mesh_path}@{int(crop_px)}"
+    if not r.has_mesh(key):
+        r.add_mesh(key, crop_mesh(load_mesh(mesh_path), int(crop_px)))
+    return r, key
+
+
 def hand_sprite_bank(out_npz, crop_px: int, seed: int, renderer=None) -> dict:
     """Render the :class:`HandSprites` bank of the fine-tuning hands (:func:`hold_batch`) at the
     pairs' crop size, from ``default_rng([seed, 2**31])``, and save it to ``out_npz``; ``renderer``

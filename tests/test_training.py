@@ -138,10 +138,19 @@ def test_a_pretrained_plan_fine_tunes_and_uses_the_generic_model():
     assert model_dir(plan, "generic") == "data/pretrained/generic" and model_dir(plan, "multi") == "results/models/multi"
     for m in ("specific_a", "specific_b", "multi", "loo_a", "loo_b"):
         assert plan[m]["init"] == "data/pretrained/generic" and plan[m]["lr"] == 3e-4
-    assert set(datasets_of(plan)) >= {dataset_name(o, "paper", 30, 20) for o in "abxy"}
+    # fine-tuning trains on the benchmark objects only: the others' pairs are not made
+    assert set(datasets_of(plan)) == {dataset_name(o, "paper", 30, 20) for o in "ab"}
+    assert plan["multi"]["objects"] == ["a", "b"] and plan["loo_a"]["objects"] == ["b"]
+    assert all(plan[m]["max_pairs_per_epoch"] is None for m in plan)
+    capped = model_plan(models, synth, {**train_cfg, "max_pairs_per_epoch": 100}, ["a", "b"], ["x", "y"])
+    assert {m: capped[m]["max_pairs_per_epoch"] for m in ("specific_a", "multi", "loo_b", "generic")} == \
+        {"specific_a": 100, "multi": 200, "loo_b": 100, "generic": 100}
     assert not any("occluder" in m for m in plan.values())      # no finetune_occluder given: none
     scratch = model_plan(models, synth, {**train_cfg, "init": "scratch"}, ["a", "b"], ["x", "y"])
     assert not any("init" in m or "use" in m for m in scratch.values()) and scratch["multi"]["lr"] == 1e-3
+    assert scratch["multi"]["objects"] == ["a", "b", "x", "y"] and scratch["loo_a"]["objects"] == ["b", "x", "y"]
+    scratch = model_plan(models, synth, {**train_cfg, "init": "scratch", "max_pairs_per_epoch": 100}, ["a", "b"], ["x", "y"])
+    assert all(m["max_pairs_per_epoch"] == 100 for m in scratch.values())     # from scratch: one cap per model
     occ = {"probability": 0.25, "max_fraction": 0.8}
     plan = model_plan(models, synth, {**train_cfg, "finetune_occluder": occ}, ["a", "b"], ["x", "y"])
     assert all(plan[m]["occluder"] == occ for m in ("specific_a", "multi", "loo_b")) and "occluder" not in plan["generic"]

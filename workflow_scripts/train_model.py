@@ -10,7 +10,7 @@ with log_to(snakemake.log[0]) as log:
     torch.set_num_threads(snakemake.threads)
     summary = train_model(list(snakemake.input.stores), snakemake.output.model, p.plan["network"], epochs=t["epochs"],
                           batch_size=t["batch_size"], lr=p.plan["lr"], weight_decay=t["weight_decay"],
-                          val_fraction=t["val_fraction"], seed=p.seed, max_pairs_per_epoch=t["max_pairs_per_epoch"],
+                          val_fraction=t["val_fraction"], seed=p.seed, max_pairs_per_epoch=p.plan["max_pairs_per_epoch"],
                           checkpoint_dir=p.checkpoint_dir, device=t["device"], curve_png=snakemake.output.curve, log=log,
                           lr_schedule=t["lr_schedule"], init_model=snakemake.input.init[0] if snakemake.input.init else None,
                           occluder=p.plan.get("occluder"), hands=p.plan.get("hands"))

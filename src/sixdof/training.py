@@ -311,7 +311,7 @@ def planned_training_config(config: dict, model: str) -> dict:
     network = {**m["network"], "input_px": config["synth"]["crop_px"]}
     return training_config([f"results/synth/{d}.zarr" for d in m["datasets"]], pairs, network, t["epochs"],
                            t["batch_size"], m["lr"], t["weight_decay"], t["val_fraction"],
-                           derive_seed(config["seed"], f"train:{model}"), t["max_pairs_per_epoch"], t["lr_schedule"],
+                           derive_seed(config["seed"], f"train:{model}"), m["max_pairs_per_epoch"], t["lr_schedule"],
                            m.get("occluder"), m.get("hands"))
 
 

@@ -299,7 +299,7 @@ properties:
       lr_schedule: {type: string, enum: [cosine, constant], default: cosine, description: "Learning rate per optimiser step: a 2 % linear warm-up then a cosine decay to 0 over all epochs, or constant (sixdof.training.learning_rate)."}
       weight_decay: {type: number, minimum: 0, default: 1.0e-6}
       val_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1}
-      max_pairs_per_epoch: {type: [integer, "null"], minimum: 1, default: null, description: "Cap on the pairs one epoch visits (a random subset each epoch); null = all."}
+      max_pairs_per_epoch: {type: [integer, "null"], minimum: 1, default: null, description: "Cap on the pairs one epoch visits (a random subset each epoch); null = all. A model fine-tuned from the pretrained one (init: pretrained) trains on its benchmark objects only and its cap counts per object: this times its objects (sixdof.plan.model_plan)."}
       device: {type: string, enum: [auto, cpu, cuda], default: auto}
       threads: {type: integer, minimum: 1, default: 2, description: CPU threads of one training job.}
       gpus: {type: integer, minimum: 0, default: 0, description: "GPUs one training job asks the scheduler for (resources: gpu)."}

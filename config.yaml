@@ -39,9 +39,9 @@ train:
   init: pretrained
   architecture: garon2018
   width: 0.25
-  # 3 epochs of at most 3000 pairs per benchmark object (cosine learning-rate decay): the multi-object model fine-tunes on
-  # 9000 a epoch, a leave-one-out one on 6000 (the paper: 25 epochs, 200k pairs per object); the run's largest stage after
-  # the simulator, held to the 30-minute budget
+  # 3 epochs of at most 3000 pairs (cosine learning-rate decay), 3000 per benchmark object for the multi-object model: 9000
+  # an epoch (the paper: 25 epochs, 200k pairs per object); the run's largest stage after the simulator, held to the
+  # 30-minute budget
   epochs: 3
   batch_size: 64
   max_pairs_per_epoch: 3000

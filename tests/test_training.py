@@ -138,9 +138,10 @@ def test_a_pretrained_plan_fine_tunes_and_uses_the_generic_model():
     assert model_dir(plan, "generic") == "data/pretrained/generic" and model_dir(plan, "multi") == "results/models/multi"
     for m in ("specific_a", "specific_b", "multi", "loo_a", "loo_b"):
         assert plan[m]["init"] == "data/pretrained/generic" and plan[m]["lr"] == 3e-4
-    # fine-tuning trains on the benchmark objects only: the others' pairs are not made
-    assert set(datasets_of(plan)) == {dataset_name(o, "paper", 30, 20) for o in "ab"}
-    assert plan["multi"]["objects"] == ["a", "b"] and plan["loo_a"]["objects"] == ["b"]
+    assert set(datasets_of(plan)) == {dataset_name(o, "paper", 30, 20) for o in "abxy"}
+    # the fine-tuned multi-object model trains on the benchmark objects, its cap per object; a
+    # leave-one-out model keeps the others
+    assert plan["multi"]["objects"] == ["a", "b"] and plan["loo_a"]["objects"] == ["b", "x", "y"]
     assert all(plan[m]["max_pairs_per_epoch"] is None for m in plan)
     capped = model_plan(models, synth, {**train_cfg, "max_pairs_per_epoch": 100}, ["a", "b"], ["x", "y"])
     assert {m: capped[m]["max_pairs_per_epoch"] for m in ("specific_a", "multi", "loo_b", "generic")} == \

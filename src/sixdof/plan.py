@@ -83,7 +83,7 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
     - ``specific_<o>``: object o alone (the paper's object-specific networks);
     - ``multi``: the benchmark objects and the others (fine-tuned: see below); ``generic``: the
       others only;
-    - ``loo_<o>``: every object except o (leave-one-out generic; fine-tuned: see below);
+    - ``loo_<o>``: every object except o (leave-one-out generic);
     - ``sweep_dt<mm>_dr<deg>_<o>``: Table 2, Dt and Dr varied one at a time, the other at its
       lowest value;
     - ``garon2017_<o>``: the 2017 network and sampler.
@@ -95,11 +95,12 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
     ``init`` = ``train.pretrained`` (they are fine-tuned from it, at ``train.finetune_lr``, with
     ``occluder`` = ``train.finetune_occluder`` and ``hands`` = ``train.finetune_hands`` with the
     sprite bank :data:`HAND_BANK` when their probability is above 0), and ``generic`` carries
-    ``use`` = ``train.pretrained``: it is not trained by this run (:func:`model_dir`). A
-    fine-tuned model trains on its benchmark objects only (``multi``: all of them; ``loo_<o>``:
-    all but o): the others are what the pretrained model learnt. Its epoch cap counts per object
-    (``train.max_pairs_per_epoch`` times its objects), so every benchmark object gets the same
-    fine-tuning budget in the specific, multi-object and leave-one-out models."""
+    ``use`` = ``train.pretrained``: it is not trained by this run (:func:`model_dir`). The
+    fine-tuned ``multi`` trains on the benchmark objects only (the others are what the pretrained
+    model learnt) and its epoch cap counts per object (``train.max_pairs_per_epoch`` times the
+    benchmark objects), so that each object gets the fine-tuning it gets in its specific model.
+    ``loo_<o>`` keeps the others: it stands for an object it never saw, and fine-tuned on the two
+    other benchmark objects alone it lost that object (docs/training_pairs.md)."""
     s = synth_cfg
     base = (s["sampler"], s["dt_mm"], s["dr_deg"])
     net = {"architecture": train_cfg["architecture"], "width": train_cfg["width"]}
@@ -110,13 +111,13 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
     cap = train_cfg.get("max_pairs_per_epoch")
 
     def add(name, objects, setting=base, network=net, lr=train_cfg["lr"], role=""):
-        fine_tuned = bool(pretrained) and role in ("specific", "multi", "loo")
-        if fine_tuned:
+        per_object = bool(pretrained) and role in ("specific", "multi")
+        if per_object:
             objects = [o for o in objects if o in benchmark]
         plan[name] = {"datasets": [dataset_name(o, *setting) for o in objects], "network": dict(network), "lr": lr,
                       "role": role, "objects": list(objects),
-                      "max_pairs_per_epoch": cap * len(objects) if fine_tuned and cap else cap}
-        if fine_tuned:
+                      "max_pairs_per_epoch": cap * len(objects) if per_object and cap else cap}
+        if pretrained and role in ("specific", "multi", "loo"):
             plan[name].update(init=pretrained, lr=train_cfg["finetune_lr"])
             occluder = train_cfg.get("finetune_occluder") or {}
             if occluder.get("probability", 0) > 0:

@@ -277,7 +277,7 @@ properties:
         type: object
         additionalProperties: false
         default: {}
-        description: "The straight-edged occluder pasted on image B at fine-tuning time (sixdof.synth.occlude_batch): the pairs' hand sprites cover a median 11 % of the object and 3.5 % of pairs more than 45 %, where the occlusion scenario's panel covers 15-75 %. The pretrained generic model was made without it. Off by default: at probability 0.25 the default run's occlusion errors at 60-75 % halved for Ours specific, but the multi-object and leave-one-out models lost track under fast interaction motion (docs/training_pairs.md)."
+        description: "The straight-edged occluder pasted on image B at fine-tuning time (sixdof.synth.occlude_batch): the pairs' hand sprites cover a median 11 % of the object and 3.5 % of pairs more than 45 %, where the occlusion scenario's panel covers 15-75 %. The pretrained generic model was made without it. Off by default: at probability 0.25 the default run's occlusion errors at 60-75 % halved for Ours specific, but the multi-object and leave-one-out models lost track under fast interaction motion, and so did Ours specific on dog with every board tried (docs/training_pairs.md)."
         properties:
           probability: {type: number, minimum: 0, maximum: 1, default: 0.0, description: Share of training pairs occluded (0 = off).}
           max_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.8, description: "Each occluded pair loses U(0, max_fraction) of its object's pixels."}
@@ -299,7 +299,7 @@ properties:
       lr_schedule: {type: string, enum: [cosine, constant], default: cosine, description: "Learning rate per optimiser step: a 2 % linear warm-up then a cosine decay to 0 over all epochs, or constant (sixdof.training.learning_rate)."}
       weight_decay: {type: number, minimum: 0, default: 1.0e-6}
       val_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1}
-      max_pairs_per_epoch: {type: [integer, "null"], minimum: 1, default: null, description: "Cap on the pairs one epoch visits (a random subset each epoch); null = all. A model fine-tuned from the pretrained one (init: pretrained) trains on its benchmark objects only and its cap counts per object: this times its objects (sixdof.plan.model_plan)."}
+      max_pairs_per_epoch: {type: [integer, "null"], minimum: 1, default: null, description: "Cap on the pairs one epoch visits (a random subset each epoch); null = all. The multi-object model fine-tuned from the pretrained one (init: pretrained) trains on the benchmark objects only and its cap counts per object: this times the benchmark objects (sixdof.plan.model_plan)."}
       device: {type: string, enum: [auto, cpu, cuda], default: auto}
       threads: {type: integer, minimum: 1, default: 2, description: CPU threads of one training job.}
       gpus: {type: integer, minimum: 0, default: 0, description: "GPUs one training job asks the scheduler for (resources: gpu)."}

@@ -87,6 +87,8 @@ def main() -> None:
     scores = []
     for o in objects:
         seqs = sorted((run / "results/sequences" / o).glob(f"{a.only}*.zarr"))
+        if not seqs:
+            ap.error(f"{run / 'results/sequences' / o}: no packaged sequence {a.only}*.zarr of {o} in this run")
         preds = [out / "predictions" / o / f"{p.stem}.parquet" for p in seqs]
         preds[0].parent.mkdir(parents=True, exist_ok=True)
         scores.append(out / f"scores_{o}.parquet")

@@ -1,6 +1,7 @@
 """The real DAG: lint, dry runs at both scales, a run of the tiny config, bad config."""
 import json
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -156,6 +157,30 @@ def test_tiny_training_jobs(tiny_run):
                                     cwd=workdir).stdout)
     assert jobs == {"prepare_object": 1, "gather_models_info": 1, "synthesize": 1, "train_model": 3, "models_report": 1,
                     "closed_loop": 3, "track": 3, "tables": 1, "plots": 1, "all": 1, "total": 16}
+
+
+@pytest.mark.workflow
+def test_the_fine_tuning_study_scores_a_model_of_a_finished_run(tiny_run, tmp_path):
+    """scripts/study_finetune.py on the tiny run: a trained model run on the run's sequences and
+    scored next to the run's Static row."""
+    import subprocess
+    import sys
+
+    import pandas as pd
+
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.run([sys.executable, str(root / "scripts/study_finetune.py"), "--run", str(tiny_run), "--name", "s",
+                           "--model", "results/models/specific_lego", "--eval", "lego", "--only", "stability_near", "--iterations", "1",
+                           "--out", str(tmp_path)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    t = pd.read_csv(tmp_path / "s/table3.csv").set_index("tracker")
+    assert list(t.index) == ["s", "static"] and t.loc["static", "stability_mm_near"] == 0
+    assert np.isfinite(t.loc["s", "stability_mm_near"]) and np.isnan(t.loc["s", "occlusion_mm_0"])   # stability only
+    assert "| s |" in proc.stdout
+    proc = subprocess.run([sys.executable, str(root / "scripts/study_finetune.py"), "--run", str(tiny_run), "--name", "s",
+                           "--model", "results/models/specific_lego", "--eval", "dragon", "--out", str(tmp_path)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "no packaged sequence" in proc.stderr and "dragon" in proc.stderr
 
 
 def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):

@@ -24,7 +24,7 @@ import yaml
 from snakemake.utils import validate
 
 from sixdof.objects import read_objects_sheet
-from sixdof.plan import HAND_BANK, dataset_name
+from sixdof.plan import HAND_BANK, dataset_name, tracker_settings
 from sixdof.tables import read_scores, render_table3, table3
 from sixdof.tracking import run_track_job
 from sixdof.training import train_model
@@ -81,8 +81,7 @@ def main() -> None:
         print(f"trained in {time.perf_counter() - t0:.0f} s: validation loss {summary['best_val_loss']:.4f}; {corr}")
     ps = ev["pose_samples"] if a.pose_samples is None else \
         {"count": int(a.pose_samples[0]), "mm": a.pose_samples[1], "deg": a.pose_samples[2]}
-    settings = {"reset_every": ev["reset_every"], "failure": ev["failure"], "iterations": a.iterations,
-                "device": "cpu", "pose_samples": ps}
+    settings = {**tracker_settings({"kind": "deep"}, ev), "iterations": a.iterations, "device": "cpu", "pose_samples": ps}
     sheet = read_objects_sheet(run / cfg["objects_sheet"])
     scores = []
     for o in objects:

@@ -131,7 +131,7 @@ def pair_stats(pairs_zarr, n_max: int = 512, seed: int = 0, mesh_path=None) -> d
         crops = crop_windows(T_a, float(g.attrs["width_m"]), spec["margin"], SYNTH_CAMERA, S)
         _, dep, _ = r.render_tiles(key, T_b, crops, rgb=False)
         cleans = relative_depth(dep, T_a[:, 2, 3][:, None, None])
-    return observation_stats(g["rgb_b"][:][idx], g["depth_b"][:][idx].astype(np.float32), g["mask_b"][:][idx],
+    return observation_stats(g["rgb_b"][idx], g["depth_b"][idx].astype(np.float32), g["mask_b"][idx],
                              half, FAR_M, cleans)
 
 

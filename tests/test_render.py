@@ -97,3 +97,24 @@ def test_lighting_changes_colour_not_depth(renderer):
 def test_unknown_mesh_key(renderer):
     with pytest.raises(KeyError, match="not added"):
         renderer.render([("nope", np.eye(4))], Intrinsics(10, 10, 4.5, 4.5, 10, 10))
+
+
+def test_a_render_does_not_depend_on_what_was_drawn_before(renderer):
+    """The same call gives the same pixels whatever the renderer drew before: a larger image in
+    between (which once left a viewport the next, smaller image was drawn into the corner of)
+    changes nothing, for full renders and for tile atlases."""
+    intr = Intrinsics(300, 300, 49.5, 49.5, 100, 100)
+    big = Intrinsics(300, 300, 319.5, 319.5, 640, 640)  # more than 4x the area: always a new viewport
+    poses = np.stack([g.pose_from_euler([0.3 + 0.1 * k, 0.5, 0.1], [0.01, -0.02, 0.5]) for k in range(9)])
+    T = poses[0]
+    renderer.render([("dragon", T)], big, rgb=False)
+    first = renderer.render([("dragon", T)], intr)
+    renderer.render([("dragon", T)], Intrinsics(300, 300, 74.5, 94.5, 150, 190))  # larger, < 4x the area
+    again = renderer.render([("dragon", T)], intr)
+    assert np.array_equal(first.depth, again.depth) and np.array_equal(first.rgb, again.rgb)
+    renderer.render([("dragon", T)], big, rgb=False)
+    first_tiles = renderer.render_tiles("dragon", poses[:4], [intr] * 4)
+    renderer.render_tiles("dragon", poses, [intr] * 9)  # a 3 x 3 atlas, then 2 x 2 again
+    again_tiles = renderer.render_tiles("dragon", poses[:4], [intr] * 4)
+    for a, b in zip(first_tiles, again_tiles):
+        assert np.array_equal(a, b)

@@ -211,13 +211,15 @@ class Renderer:
         cam.fx, cam.fy, cam.cx, cam.cy = intr.fx, intr.fy, intr.cx + 0.5, intr.cy + 0.5
 
     def _fit_viewport(self, intr: Intrinsics):
-        """The offscreen renderer, its viewport large enough for ``intr``. Resizing reallocates
-        the (multisampled) framebuffer, which costs more than drawing a few extra pixels: an image
-        that fits the current viewport and covers at least a quarter of it is drawn into the
-        top-left corner and cropped (pixel coordinates are unchanged)."""
+        """The offscreen renderer, its viewport exactly the size of ``intr``. An image drawn into
+        the corner of a larger viewport differs from the same image drawn alone (pyrender's
+        projection is normalised by the viewport: measured, 1e-5 m of depth and one albedo level),
+        so a viewport kept from an earlier call would make every render, and through the trackers'
+        feedback loop every score, depend on what the process drew before. Resizing the
+        single-sample buffers of crop renders cost 0.08 ms a call (2.5 ms per 4-tile tracker
+        render, 2 % of it)."""
         r = self._renderer
-        W, H = r.viewport_width, r.viewport_height
-        if not (intr.width <= W and intr.height <= H and 4 * intr.width * intr.height >= W * H):
+        if (r.viewport_width, r.viewport_height) != (intr.width, intr.height):
             r.viewport_width, r.viewport_height = intr.width, intr.height
         return r
 

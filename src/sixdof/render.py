@@ -217,7 +217,7 @@ class Renderer:
         so a viewport kept from an earlier call would make every render, and through the trackers'
         feedback loop every score, depend on what the process drew before. Resizing the
         single-sample buffers of crop renders cost 0.08 ms a call (2.5 ms per 4-tile tracker
-        render, 2 % of it)."""
+        render, 3 % of it)."""
         r = self._renderer
         if (r.viewport_width, r.viewport_height) != (intr.width, intr.height):
             r.viewport_width, r.viewport_height = intr.width, intr.height

@@ -8,6 +8,8 @@ sequences, so it is a study tool, never a stage of the workflow.
     .venv/bin/python scripts/study_finetune.py --run /path/to/run --name multi_b --objects dragon dog lego \\
         --eval dragon dog lego --pairs 9000
     .venv/bin/python scripts/study_finetune.py --run /path/to/run --name run_multi --model results/models/multi
+    .venv/bin/python scripts/study_finetune.py --run /path/to/run --name smooth_dragon \
+        --model results/models/specific_dragon --eval dragon --iterations 3 --filter 1 0.7 0
 
 Settings not given here are the run's ``config.yaml`` (schema defaults filled in): the fine-tuning
 rate, epochs, batch size, the pose samples; the iterations are fixed (``--iterations``, default 3)
@@ -26,6 +28,7 @@ from snakemake.utils import validate
 from sixdof.objects import read_objects_sheet
 from sixdof.plan import HAND_BANK, dataset_name, tracker_settings
 from sixdof.tables import read_scores, render_table3, table3
+from sixdof.trackers.filters import AlphaBetaFilter
 from sixdof.tracking import run_track_job
 from sixdof.training import train_model
 
@@ -45,6 +48,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--iterations", type=int, default=3)
     ap.add_argument("--pose-samples", type=float, nargs=3, metavar=("K", "MM", "DEG"), default=None)
+    ap.add_argument("--filter", type=float, nargs=3, metavar=("ALPHA_T", "ALPHA_R", "BETA"), default=None,
+                    help="run the tracker behind an alpha-beta filter (sixdof.trackers.filters; docs/tracking.md)")
     ap.add_argument("--only", default="", help="score only the sequences whose name starts with this")
     ap.add_argument("--out", default="results/studies/finetune")
     ap.add_argument("--threads", type=int, default=1)
@@ -93,7 +98,8 @@ def main() -> None:
         scores.append(out / f"scores_{o}.parquet")
         run_track_job({"kind": "deep", "name": a.name}, o, [str(p) for p in seqs], [str(p) for p in preds],
                       run / sheet.loc[o, "mesh_path"], run / f"results/objects/{o}/model_info.json", settings,
-                      model_dirs=[str(model)], threads=a.threads, scores_out=str(scores[-1]))
+                      model_dirs=[str(model)], threads=a.threads, scores_out=str(scores[-1]),
+                      wrap=(lambda tr: AlphaBetaFilter(tr, *a.filter)) if a.filter else None)
     rows = read_scores(scores + [run / f"results/scores/static/{o}.parquet" for o in objects])
     t3 = table3(rows)
     t3.to_csv(out / "table3.csv", index=False)

@@ -266,3 +266,50 @@ def test_a_tracker_lost_behind_the_camera_keeps_its_estimate(data_dir, tmp_path)
                     RandomForestTracker(tmp_path / "f", data_dir / "objects/dog/model.ply", 0.187)):
         tracker.reset(fr[0], lost)
         assert np.array_equal(tracker.track(fr[1]), lost)
+
+
+class _Oracle(Tracker):
+    """Returns the given poses whatever its start (a perfect measurement)."""
+
+    name = "oracle"
+
+    def __init__(self, poses):
+        self.poses = poses
+
+    def reset(self, frame, pose):
+        self.start = np.array(pose)
+
+    def track(self, frame):
+        return self.poses[frame.index].copy()
+
+
+def test_alpha_beta_filter_known_answers():
+    """alpha 1, beta 0 passes the estimates through; beta 0 trails a constant velocity u by
+    u (1 - alpha) / alpha; beta > 0 tracks it with no lag; a reset clears the velocity."""
+    from sixdof.metrics import rotation_error_deg, translation_error_m
+    from sixdof.trackers.filters import AlphaBetaFilter
+
+    n = 80
+    gt = moving_gt(n, step_mm=10.0, step_deg=0.0)
+    fr = frames(n)
+
+    def run(at, ar, beta):
+        f = AlphaBetaFilter(_Oracle(gt), at, ar, beta)
+        f.reset(fr[0], gt[0])
+        return np.stack([gt[0]] + [f.track(x) for x in fr[1:]]), f
+
+    out, _ = run(1.0, 1.0, 0.0)
+    assert np.abs(out - gt).max() < 1e-12
+    out, _ = run(0.5, 0.5, 0.0)
+    assert np.isclose(out[-1, 0, 3], gt[-1, 0, 3] - 0.010 * (1 - 0.5) / 0.5, atol=1e-9)   # the lag: 10 mm
+    out, f = run(0.5, 0.5, 0.2)
+    assert translation_error_m(out[-1], gt[-1]) < 1e-6 and np.isclose(f.v_t[0], 0.010, atol=1e-6)
+    f.reset(fr[0], gt[0])
+    assert not f.v_t.any() and not f.v_r.any()
+    spin = moving_gt(n, step_mm=0.0, step_deg=3.0)                              # rotation: the same
+    f = AlphaBetaFilter(_Oracle(spin), 1.0, 0.5, 0.2)
+    f.reset(fr[0], spin[0])
+    last = [f.track(x) for x in fr[1:]][-1]
+    assert rotation_error_deg(last, spin[-1]) < 1e-4
+    with pytest.raises(ValueError, match="alpha_r must be in"):
+        AlphaBetaFilter(_Oracle(gt), 1.0, 0.0, 0.1)

@@ -177,6 +177,13 @@ def test_the_fine_tuning_study_scores_a_model_of_a_finished_run(tiny_run, tmp_pa
     assert list(t.index) == ["s", "static"] and t.loc["static", "stability_mm_near"] == 0
     assert np.isfinite(t.loc["s", "stability_mm_near"]) and np.isnan(t.loc["s", "occlusion_mm_0"])   # stability only
     assert "| s |" in proc.stdout
+    # behind the alpha-beta filter with gains 1 and no velocity: the same estimates, so the same scores
+    proc = subprocess.run([sys.executable, str(root / "scripts/study_finetune.py"), "--run", str(tiny_run), "--name", "f",
+                           "--model", "results/models/specific_lego", "--eval", "lego", "--only", "stability_near", "--iterations", "1",
+                           "--filter", "1", "1", "0", "--out", str(tmp_path)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    f = pd.read_csv(tmp_path / "f/table3.csv").set_index("tracker")
+    assert np.isclose(f.loc["f", "stability_mm_near"], t.loc["s", "stability_mm_near"], rtol=1e-6)
     proc = subprocess.run([sys.executable, str(root / "scripts/study_finetune.py"), "--run", str(tiny_run), "--name", "s",
                            "--model", "results/models/specific_lego", "--eval", "dragon", "--out", str(tmp_path)],
                           capture_output=True, text=True)

@@ -74,11 +74,13 @@ def track_sequences(tracker: Tracker, stores, out_paths, eval_cfg: dict, log=Non
 
 
 def run_track_job(entry: dict, obj: str, stores, out_paths, mesh_path, info_json, eval_cfg: dict,
-                  model_dirs=(), iterations_files=(), threads: int = 1, scores_out=None, log=None) -> list:
+                  model_dirs=(), iterations_files=(), threads: int = 1, scores_out=None, log=None, wrap=None) -> list:
     """The ``track`` job: build the tracker of ``entry`` for ``obj`` and run it on its sequences;
     with ``scores_out``, score the predictions (:func:`sixdof.tables.write_scores`, tracker name
     ``entry["name"]``). A deep tracker with ``iterations: auto`` takes its iterations from its
-    closed-loop file (:func:`sixdof.closed_loop.read_iterations`, rule closed_loop)."""
+    closed-loop file (:func:`sixdof.closed_loop.read_iterations`, rule closed_loop). ``wrap``
+    (studies only, e.g. :class:`sixdof.trackers.filters.AlphaBetaFilter`): a function of the
+    tracker returning the tracker to run."""
     import torch
 
     torch.set_num_threads(threads)
@@ -92,6 +94,8 @@ def run_track_job(entry: dict, obj: str, stores, out_paths, mesh_path, info_json
         if log is not None:
             log.info("%s: %d iterations per frame (%s)", entry["name"], eval_cfg["iterations"], iterations_files[0])
     tracker = make_tracker(entry, obj, mesh_path, width_m, eval_cfg, model_dir=model_dirs[0] if model_dirs else None)
+    if wrap is not None:
+        tracker = wrap(tracker)
     summaries = track_sequences(tracker, stores, out_paths, eval_cfg, log=log)
     if scores_out is not None:
         _score(entry, out_paths, stores, scores_out, log)

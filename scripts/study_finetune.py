@@ -8,7 +8,7 @@ sequences, so it is a study tool, never a stage of the workflow.
     .venv/bin/python scripts/study_finetune.py --run /path/to/run --name multi_b --objects dragon dog lego \\
         --eval dragon dog lego --pairs 9000
     .venv/bin/python scripts/study_finetune.py --run /path/to/run --name run_multi --model results/models/multi
-    .venv/bin/python scripts/study_finetune.py --run /path/to/run --name smooth_dragon \
+    .venv/bin/python scripts/study_finetune.py --run /path/to/run --name smooth_dragon \\
         --model results/models/specific_dragon --eval dragon --iterations 3 --filter 1 0.7 0
 
 Settings not given here are the run's ``config.yaml`` (schema defaults filled in): the fine-tuning

@@ -277,7 +277,7 @@ class _Oracle(Tracker):
         self.poses = poses
 
     def reset(self, frame, pose):
-        self.start = np.array(pose)
+        pass
 
     def track(self, frame):
         return self.poses[frame.index].copy()

@@ -4,9 +4,8 @@ output"); ``scripts/study_finetune.py --filter`` runs it."""
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from ..geometry import apply_pose_change, pose_change_between
+from ..geometry import apply_pose_change, pose_change_between, pose_from_rotvec, rotvec_of
 from .base import Frame, Tracker
 
 
@@ -54,5 +53,5 @@ class AlphaBetaFilter(Tracker):
         e_t, e_r = pose_change_between(pred, self.inner.track(frame))
         self.pose = apply_pose_change(pred, self.alpha_t * e_t, self.alpha_r * e_r)
         self.v_t = self.v_t + self.beta * e_t
-        self.v_r = (Rotation.from_rotvec(self.beta * e_r) * Rotation.from_rotvec(self.v_r)).as_rotvec()
+        self.v_r = rotvec_of(pose_from_rotvec(self.beta * e_r) @ pose_from_rotvec(self.v_r))
         return self.pose.copy()

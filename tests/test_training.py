@@ -165,6 +165,16 @@ def test_a_pretrained_plan_fine_tunes_and_uses_the_generic_model():
                                                     ["a", "b"], ["x", "y"]).values())
     assert not any("hands" in m for m in model_plan(models, synth, {**train_cfg, "init": "scratch", "finetune_hands": hands},
                                                     ["a", "b"], ["x", "y"]).values())
+    # train.hands: the models trained from random weights get them, the sweep and the 2017
+    # baseline keep the paper's recipe, and fine-tuned models are given finetune_hands only
+    models_all = {**models, "sweep": {"objects": ["a"], "dt_mm": [10, 30], "dr_deg": [15, 25]},
+                  "garon2017": {"sampler": "uniform2017", "dt_mm": 20, "dr_deg": 10, "width": 1.0, "lr": 0.005}}
+    scratch = model_plan(models_all, synth, {**train_cfg, "init": "scratch", "hands": hands}, ["a", "b"], ["x", "y"])
+    with_hands = sorted(m for m in scratch if "hands" in scratch[m])
+    assert with_hands == ["generic", "loo_a", "loo_b", "multi", "specific_a", "specific_b"]
+    assert scratch["generic"]["hands"] == {"bank": HAND_BANK, **hands}
+    assert not any("hands" in m for m in model_plan(models, synth, {**train_cfg, "hands": hands},
+                                                    ["a", "b"], ["x", "y"]).values())
 
 
 def test_the_occluder_enters_the_training_hash_only_when_used():

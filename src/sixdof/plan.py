@@ -100,7 +100,12 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
     model learnt) and its epoch cap counts per object (``train.max_pairs_per_epoch`` times the
     benchmark objects), so that each object gets the fine-tuning it gets in its specific model.
     ``loo_<o>`` keeps the others: it stands for an object it never saw, and fine-tuned on the two
-    other benchmark objects alone it lost that object (docs/training_pairs.md)."""
+    other benchmark objects alone it lost that object (docs/training_pairs.md).
+
+    With ``train.init: scratch``, the ``specific``, ``multi``, ``generic`` and ``loo`` models carry
+    ``hands`` = ``train.hands`` (the holding hands of models trained from random weights:
+    ``config/pretrain.yaml`` makes the pretrained generic model with them) when its probability
+    is above 0; the Table 2 sweep and the 2017 baseline keep the paper's recipe."""
     s = synth_cfg
     base = (s["sampler"], s["dt_mm"], s["dr_deg"])
     net = {"architecture": train_cfg["architecture"], "width": train_cfg["width"]}
@@ -128,6 +133,11 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
                                        "palm_mm": list(hands["palm_mm"])}
         if pretrained and role == "generic":
             plan[name]["use"] = pretrained
+        if not pretrained and role in ("specific", "multi", "generic", "loo"):
+            hands = train_cfg.get("hands") or {}
+            if hands.get("probability", 0) > 0:
+                plan[name]["hands"] = {"bank": HAND_BANK, "probability": hands["probability"],
+                                       "palm_mm": list(hands["palm_mm"])}
 
     if models_cfg["specific"]:
         for o in benchmark:

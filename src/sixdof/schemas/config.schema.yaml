@@ -295,6 +295,20 @@ properties:
             maxItems: 2
             default: [0, 120]
             description: Range of the palm's distance in front of the object's origin (mm), drawn uniformly.
+      hands:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "The holding hands (as train.finetune_hands) of the models trained from random weights (train.init scratch: specific, multi-object, generic, leave-one-out; not the Table 2 sweep nor the 2017 baseline). config/pretrain.yaml makes the pretrained generic model with them; off by default, so config/paper.yaml keeps the paper's recipe (docs/training_pairs.md)."
+        properties:
+          probability: {type: number, minimum: 0, maximum: 1, default: 0.0, description: Share of training pairs given a holding hand (0 = off).}
+          palm_mm:
+            type: array
+            items: {type: number}
+            minItems: 2
+            maxItems: 2
+            default: [0, 120]
+            description: Range of the palm's distance in front of the object's origin (mm), drawn uniformly.
       pretrained: {type: string, default: data/pretrained/generic, description: "The pretrained generic model (a saved model folder) that train.init: pretrained starts from."}
       lr_schedule: {type: string, enum: [cosine, constant], default: cosine, description: "Learning rate per optimiser step: a 2 % linear warm-up then a cosine decay to 0 over all epochs, or constant (sixdof.training.learning_rate)."}
       weight_decay: {type: number, minimum: 0, default: 1.0e-6}

@@ -9,9 +9,6 @@ synth:
   threads: 2
 train:
   init: scratch
-  # the fine-tuning hands of config.yaml (train.finetune_hands) in the pretraining too: the generic
-  # row is this model as trained, and the interaction captures' hands grip the object
-  hands: {probability: 0.75, palm_mm: [0, 120]}
   # 1.2M samples (6 epochs of 200k of the 216k training pairs, cosine decay): about 70 min of this
   # machine's 2 cores (about 300 samples/s), 140 times what one default-run model sees; the
   # diagnosis of issue 15 found out-of-plane rotation still unlearnt at 240k samples

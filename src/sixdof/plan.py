@@ -115,6 +115,13 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
 
     cap = train_cfg.get("max_pairs_per_epoch")
 
+    def add_hands(name, key):
+        """The holding hands of ``train.<key>`` on model ``name``, when their probability is above 0."""
+        hands = train_cfg.get(key) or {}
+        if hands.get("probability", 0) > 0:
+            plan[name]["hands"] = {"bank": HAND_BANK, "probability": hands["probability"],
+                                   "palm_mm": list(hands["palm_mm"])}
+
     def add(name, objects, setting=base, network=net, lr=train_cfg["lr"], role=""):
         per_object = bool(pretrained) and role in ("specific", "multi")
         if per_object:
@@ -127,17 +134,11 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
             occluder = train_cfg.get("finetune_occluder") or {}
             if occluder.get("probability", 0) > 0:
                 plan[name]["occluder"] = dict(occluder)
-            hands = train_cfg.get("finetune_hands") or {}
-            if hands.get("probability", 0) > 0:
-                plan[name]["hands"] = {"bank": HAND_BANK, "probability": hands["probability"],
-                                       "palm_mm": list(hands["palm_mm"])}
+            add_hands(name, "finetune_hands")
         if pretrained and role == "generic":
             plan[name]["use"] = pretrained
         if not pretrained and role in ("specific", "multi", "generic", "loo"):
-            hands = train_cfg.get("hands") or {}
-            if hands.get("probability", 0) > 0:
-                plan[name]["hands"] = {"bank": HAND_BANK, "probability": hands["probability"],
-                                       "palm_mm": list(hands["palm_mm"])}
+            add_hands(name, "hands")
 
     if models_cfg["specific"]:
         for o in benchmark:

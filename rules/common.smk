@@ -136,7 +136,7 @@ def model_stores(wildcards):
 
 
 def model_hands(wildcards):
-    """The hand-sprite bank of a model fine-tuned with holding hands (train.finetune_hands), else nothing."""
+    """The hand-sprite bank of a model trained with holding hands (train.finetune_hands, train.hands), else nothing."""
     hands = MODEL_PLAN[wildcards.model].get("hands")
     return [hands["bank"]] if hands else []
 

@@ -23,7 +23,7 @@ rule synth_backgrounds:
 
 
 rule synth_hands:
-    """The hand-sprite bank of the fine-tuning hands (train.finetune_hands)."""
+    """The hand-sprite bank of the holding hands (train.finetune_hands, train.hands)."""
     output:
         HAND_BANK,
     params:

@@ -103,9 +103,10 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
     other benchmark objects alone it lost that object (docs/training_pairs.md).
 
     With ``train.init: scratch``, the ``specific``, ``multi``, ``generic`` and ``loo`` models carry
-    ``hands`` = ``train.hands`` (the holding hands of models trained from random weights:
-    ``config/pretrain.yaml`` makes the pretrained generic model with them) when its probability
-    is above 0; the Table 2 sweep and the 2017 baseline keep the paper's recipe."""
+    ``hands`` = ``train.hands`` (the holding hands of models trained from random weights; off by
+    default, and measured and rejected for the pretrained generic model: docs/training_pairs.md)
+    when its probability is above 0; the Table 2 sweep and the 2017 baseline keep the paper's
+    recipe."""
     s = synth_cfg
     base = (s["sampler"], s["dt_mm"], s["dr_deg"])
     net = {"architecture": train_cfg["architecture"], "width": train_cfg["width"]}

@@ -299,7 +299,7 @@ properties:
         type: object
         additionalProperties: false
         default: {}
-        description: "The holding hands (as train.finetune_hands) of the models trained from random weights (train.init scratch: specific, multi-object, generic, leave-one-out; not the Table 2 sweep nor the 2017 baseline). Off by default, so config/paper.yaml keeps the paper's recipe. Measured for the pretrained generic model (config/pretrain.yaml with probability 0.75, palm 0-120 mm) and rejected: the default run's multi-object and leave-one-out models fine-tuned from it fell further behind the Static sanity row in the interaction scenario, and Ours specific lost its lead in free-hard failures (docs/training_pairs.md, section Pretraining with the holding hands)."
+        description: "The holding hands (as train.finetune_hands) of the models trained from random weights (train.init scratch: specific, multi-object, generic, leave-one-out; not the Table 2 sweep nor the 2017 baseline). Off by default, so config/paper.yaml keeps the paper's recipe. Measured for the pretrained generic model (config/pretrain.yaml with probability 0.75, palm 0-120 mm) and rejected: fine-tuned from it, the default run's multi-object row fell behind the Static sanity row in the first interaction bin, Ours specific lost its lead over Static in free-hard failures, and the generic row was 2.4x Ours specific at 30 % occlusion (docs/training_pairs.md, section Pretraining with the holding hands)."
         properties:
           probability: {type: number, minimum: 0, maximum: 1, default: 0.0, description: Share of training pairs given a holding hand (0 = off).}
           palm_mm:

@@ -55,6 +55,13 @@ class SequenceFormatError(ValueError):
 
 
 def _compressor():
+    """Blosc/zstd level 3, bit-shuffled. Measured on dog's ``interaction_hard`` (45 frames, 640x360;
+    OpenCV PNGs of the same frames: 15.2 MiB RGB, 8.7 MiB depth): 19.9 / 7.6 MiB, 1.4 ms a frame
+    to read a shard. Byte shuffle or none: 21.2 MiB RGB; zstd 9: 18.7 / 7.2 MiB but 9 s to write;
+    1 MiB Blosc blocks: 19.2 / 7.5; chunks of 4 or 16 frames gain nothing (the sensor noise
+    differs frame to frame). A planar transpose and a byte delta before zstd (PNG's own
+    prediction) reach 16.5 MiB RGB, under the PNGs, but the transpose makes a shard read 4.3 ms a
+    frame, a third of the read speed: the store stays about 1.08x the PNG folder's size."""
     import zarr
 
     return zarr.codecs.BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")

@@ -268,19 +268,11 @@ def test_a_tracker_lost_behind_the_camera_keeps_its_estimate(data_dir, tmp_path)
         assert np.array_equal(tracker.track(fr[1]), lost)
 
 
-class _Oracle(Tracker):
-    """Returns the given poses whatever its start (a perfect measurement)."""
-
-    name = "oracle"
-
-    def __init__(self, poses):
-        self.poses = poses
-
-    def reset(self, frame, pose):
-        pass
-
-    def track(self, frame):
-        return self.poses[frame.index].copy()
+def _oracle(poses):
+    """The ground-truth sanity tracker given these poses: whatever its start, it returns them."""
+    tracker = GroundTruthTracker()
+    tracker.ground_truth = poses
+    return tracker
 
 
 def test_alpha_beta_filter_known_answers():
@@ -294,7 +286,7 @@ def test_alpha_beta_filter_known_answers():
     fr = frames(n)
 
     def run(at, ar, beta):
-        f = AlphaBetaFilter(_Oracle(gt), at, ar, beta)
+        f = AlphaBetaFilter(_oracle(gt), at, ar, beta)
         f.reset(fr[0], gt[0])
         return np.stack([gt[0]] + [f.track(x) for x in fr[1:]]), f
 
@@ -307,9 +299,9 @@ def test_alpha_beta_filter_known_answers():
     f.reset(fr[0], gt[0])
     assert not f.v_t.any() and not f.v_r.any()
     spin = moving_gt(n, step_mm=0.0, step_deg=3.0)                              # rotation: the same
-    f = AlphaBetaFilter(_Oracle(spin), 1.0, 0.5, 0.2)
+    f = AlphaBetaFilter(_oracle(spin), 1.0, 0.5, 0.2)
     f.reset(fr[0], spin[0])
     last = [f.track(x) for x in fr[1:]][-1]
     assert rotation_error_deg(last, spin[-1]) < 1e-4
     with pytest.raises(ValueError, match="alpha_r must be in"):
-        AlphaBetaFilter(_Oracle(gt), 1.0, 0.0, 0.1)
+        AlphaBetaFilter(_oracle(gt), 1.0, 0.0, 0.1)

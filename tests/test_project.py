@@ -35,6 +35,21 @@ def rule_bodies():
     return bodies
 
 
+def test_the_workflow_profile_limits_scheduler_wakeups_without_throttling_submissions():
+    """profiles/default sets Snakemake's job-rate limit, whose timespan is also the period of the
+    scheduler's re-evaluation timers (README, "Set-up"): long enough to keep the rounds few,
+    and a count that no submission burst of the cluster profile reaches."""
+    import yaml
+    from snakemake.settings.types import MaxJobsPerTimespan
+
+    default = yaml.safe_load((ROOT / "profiles/default/config.yaml").read_text())
+    limit = MaxJobsPerTimespan.parse_choice(default["max-jobs-per-timespan"])
+    assert limit.timespan >= 10
+    slurm = yaml.safe_load((ROOT / "profiles/slurm/config.yaml").read_text())
+    assert limit.max_jobs >= slurm["jobs"]
+    assert set(default) == {"max-jobs-per-timespan"}  # the machine-specific settings stay in local / slurm
+
+
 def test_every_job_declares_its_cluster_resources():
     bodies = rule_bodies()
     jobs = {name: b for name, b in bodies.items() if "script:" in b or "shell:" in b}

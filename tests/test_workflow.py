@@ -47,7 +47,10 @@ def test_dry_run_default_and_paper(workdir):
 
 @pytest.mark.workflow
 def test_tiny_run_and_rerun(workdir):
-    run_snakemake(["objects", "--cores", "2", "--configfile", "config/tiny.yaml"], cwd=workdir)
+    proc = run_snakemake(["objects", "--cores", "2", "--configfile", "config/tiny.yaml", "--verbose"], cwd=workdir)
+    # the workflow profile (profiles/default) is read by a plain `snakemake` run: its job-rate
+    # limit, which sets how often Snakemake re-runs its scheduler (README, "Set-up")
+    assert "Submitting maximum 1000 job(s) over 10.0 second(s)" in proc.stdout + proc.stderr
     info = json.loads((workdir / "results/objects/models_info.json").read_text())
     assert sorted(info) == ["lego", "lmo_ape"]
     assert (workdir / "logs/objects/lego.log").read_text().count("diameter") == 1

@@ -50,7 +50,13 @@ def test_tiny_run_and_rerun(workdir):
     proc = run_snakemake(["objects", "--cores", "2", "--configfile", "config/tiny.yaml", "--verbose"], cwd=workdir)
     # the workflow profile (profiles/default) is read by a plain `snakemake` run: its job-rate
     # limit, which sets how often Snakemake re-runs its scheduler (README, "Set-up")
-    assert "Submitting maximum 1000 job(s) over 10.0 second(s)" in proc.stdout + proc.stderr
+    import yaml
+    from snakemake.settings.types import MaxJobsPerTimespan
+
+    limit = MaxJobsPerTimespan.parse_choice(
+        yaml.safe_load((workdir / "profiles/default/config.yaml").read_text())["max-jobs-per-timespan"])
+    assert (f"Submitting maximum {limit.max_jobs} job(s) over {limit.timespan} second(s)"
+            in proc.stdout + proc.stderr)
     info = json.loads((workdir / "results/objects/models_info.json").read_text())
     assert sorted(info) == ["lego", "lmo_ape"]
     assert (workdir / "logs/objects/lego.log").read_text().count("diameter") == 1

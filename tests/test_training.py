@@ -175,6 +175,15 @@ def test_a_pretrained_plan_fine_tunes_and_uses_the_generic_model():
     assert scratch["generic"]["hands"] == {"bank": HAND_BANK, **hands}
     assert not any("hands" in m for m in model_plan(models, synth, {**train_cfg, "hands": hands},
                                                     ["a", "b"], ["x", "y"]).values())
+    # train.occluder: the same models from random weights, none when fine-tuning
+    scratch = model_plan(models_all, synth, {**train_cfg, "init": "scratch", "occluder": occ}, ["a", "b"], ["x", "y"])
+    assert sorted(m for m in scratch if "occluder" in scratch[m]) == with_hands
+    assert scratch["generic"]["occluder"] == occ
+    assert not any("occluder" in m for m in model_plan(models, synth, {**train_cfg, "occluder": occ},
+                                                       ["a", "b"], ["x", "y"]).values())
+    assert not any("occluder" in m for m in model_plan(models, synth, {**train_cfg, "init": "scratch",
+                                                                       "occluder": {**occ, "probability": 0}},
+                                                       ["a", "b"], ["x", "y"]).values())
 
 
 def test_the_occluder_enters_the_training_hash_only_when_used():

@@ -103,9 +103,10 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
     other benchmark objects alone it lost that object (docs/training_pairs.md).
 
     With ``train.init: scratch``, the ``specific``, ``multi``, ``generic`` and ``loo`` models carry
-    ``hands`` = ``train.hands`` (the holding hands of models trained from random weights; off by
-    default, and measured and rejected for the pretrained generic model: docs/training_pairs.md)
-    when its probability is above 0; the Table 2 sweep and the 2017 baseline keep the paper's
+    ``occluder`` = ``train.occluder`` and ``hands`` = ``train.hands`` (the straight-edged occluder
+    and the holding hands of models trained from random weights; off by default; the hands were
+    measured and rejected for the pretrained generic model: docs/training_pairs.md) when their
+    probability is above 0; the Table 2 sweep and the 2017 baseline keep the paper's
     recipe."""
     s = synth_cfg
     base = (s["sampler"], s["dt_mm"], s["dr_deg"])
@@ -123,6 +124,12 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
             plan[name]["hands"] = {"bank": HAND_BANK, "probability": hands["probability"],
                                    "palm_mm": list(hands["palm_mm"])}
 
+    def add_occluder(name, key):
+        """The straight-edged occluder of ``train.<key>`` on model ``name``, when its probability is above 0."""
+        occluder = train_cfg.get(key) or {}
+        if occluder.get("probability", 0) > 0:
+            plan[name]["occluder"] = dict(occluder)
+
     def add(name, objects, setting=base, network=net, lr=train_cfg["lr"], role=""):
         per_object = bool(pretrained) and role in ("specific", "multi")
         if per_object:
@@ -132,13 +139,12 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
                       "max_pairs_per_epoch": cap * len(objects) if per_object and cap else cap}
         if pretrained and role in ("specific", "multi", "loo"):
             plan[name].update(init=pretrained, lr=train_cfg["finetune_lr"])
-            occluder = train_cfg.get("finetune_occluder") or {}
-            if occluder.get("probability", 0) > 0:
-                plan[name]["occluder"] = dict(occluder)
+            add_occluder(name, "finetune_occluder")
             add_hands(name, "finetune_hands")
         if pretrained and role == "generic":
             plan[name]["use"] = pretrained
         if not pretrained and role in ("specific", "multi", "generic", "loo"):
+            add_occluder(name, "occluder")
             add_hands(name, "hands")
 
     if models_cfg["specific"]:

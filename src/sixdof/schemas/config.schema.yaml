@@ -295,6 +295,14 @@ properties:
             maxItems: 2
             default: [0, 120]
             description: Range of the palm's distance in front of the object's origin (mm), drawn uniformly.
+      occluder:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "The straight-edged occluder (as train.finetune_occluder, sixdof.synth.occlude_batch) of the models trained from random weights (train.init scratch: specific, multi-object, generic, leave-one-out; not the Table 2 sweep nor the 2017 baseline). Off by default, so config/paper.yaml keeps the paper's recipe; config/pretrain.yaml sets it for the pretrained generic model (docs/training_pairs.md)."
+        properties:
+          probability: {type: number, minimum: 0, maximum: 1, default: 0.0, description: Share of training pairs occluded (0 = off).}
+          max_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.8, description: "Each occluded pair loses U(0, max_fraction) of its object's pixels."}
       hands:
         type: object
         additionalProperties: false

@@ -14,10 +14,6 @@ train:
   # diagnosis of issue 15 found out-of-plane rotation still unlearnt at 240k samples
   epochs: 6
   max_pairs_per_epoch: 200000
-  # a quarter of the pairs get a straight-edged board over U(0, 80 %) of the object (sixdof.synth.occlude_batch):
-  # the pairs' hand sprites cover a median 11 % of it, the occlusion scenario's panel 15-75 %; fine-tuning with the
-  # board halved Ours specific's errors at 60-75 % occlusion but cost the interaction scenario (docs/training_pairs.md)
-  occluder: {probability: 0.25, max_fraction: 0.8}
   threads: 2
 models:
   specific: false

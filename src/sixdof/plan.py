@@ -104,7 +104,7 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
 
     With ``train.init: scratch``, the ``specific``, ``multi``, ``generic`` and ``loo`` models carry
     ``occluder`` = ``train.occluder`` and ``hands`` = ``train.hands`` (the straight-edged occluder
-    and the holding hands of models trained from random weights; off by default; the hands were
+    and the holding hands of models trained from random weights; off by default; both were
     measured and rejected for the pretrained generic model: docs/training_pairs.md) when their
     probability is above 0; the Table 2 sweep and the 2017 baseline keep the paper's
     recipe."""

@@ -299,7 +299,7 @@ properties:
         type: object
         additionalProperties: false
         default: {}
-        description: "The straight-edged occluder (as train.finetune_occluder, sixdof.synth.occlude_batch) of the models trained from random weights (train.init scratch: specific, multi-object, generic, leave-one-out; not the Table 2 sweep nor the 2017 baseline). Off by default, so config/paper.yaml keeps the paper's recipe; config/pretrain.yaml sets it for the pretrained generic model (docs/training_pairs.md)."
+        description: "The straight-edged occluder (as train.finetune_occluder, sixdof.synth.occlude_batch) of the models trained from random weights (train.init scratch: specific, multi-object, generic, leave-one-out; not the Table 2 sweep nor the 2017 baseline). Off by default, so config/paper.yaml keeps the paper's recipe. Measured for the pretrained generic model (config/pretrain.yaml with probability 0.25, max_fraction 0.8) and rejected: fine-tuned from it, Ours specific's occlusion error at 45-75 % halved in mm, but its stability jitter rose to 1.69 / 1.63 mm (far / occluded), the multi-object row fell behind the Static sanity row in the first interaction bin, and the generic row was 2.06x Ours specific at 15 % occlusion (docs/training_pairs.md, section Pretraining with the board)."
         properties:
           probability: {type: number, minimum: 0, maximum: 1, default: 0.0, description: Share of training pairs occluded (0 = off).}
           max_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.8, description: "Each occluded pair loses U(0, max_fraction) of its object's pixels."}

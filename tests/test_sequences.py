@@ -118,3 +118,53 @@ def test_wrong_dtype_is_detected(tmp_path, rng):
     grp.create_array("depth", shape=(10, 32, 48), dtype="float32", chunks=(1, 32, 48))
     with pytest.raises(SequenceFormatError, match="'depth' has dtype float32"):
         open_sequence(p)
+
+
+def test_axis_delta_known_answer_wraps_and_inverts(rng):
+    from sixdof.zarr_codecs import delta_decode, delta_encode
+
+    x = np.array([[3, 250, 1], [0, 0, 255]], dtype=np.uint8)
+    r = delta_encode(x, axis=1)
+    # 250 - 3 = 247; 1 - 250 = -249 = 7 (mod 256); 255 - 0 = 255
+    assert r.tolist() == [[3, 247, 7], [0, 0, 255]]
+    assert np.array_equal(delta_decode(r, axis=1), x)
+    assert delta_encode(x, axis=0).tolist() == [[3, 250, 1], [253, 6, 254]]
+    for dtype, axis in ((np.uint8, 2), (np.uint16, 1), (np.uint16, 0)):
+        y = rng.integers(0, np.iinfo(dtype).max, size=(4, 5, 3), dtype=dtype, endpoint=True)
+        assert np.array_equal(delta_decode(delta_encode(y, axis), axis), y)
+    with pytest.raises(TypeError, match="unsigned"):
+        delta_encode(np.zeros(3, np.int16), 0)
+
+
+def test_colour_array_is_sub_predicted_and_plain_zarr_reads_it(tmp_path, rng):
+    """The store names its codec, and a process that imports only zarr reads the colour array: zarr
+    loads ``sixdof.zarr_codecs`` alone through the package's ``zarr.codecs`` entry point."""
+    import json
+    import subprocess
+    import sys
+
+    rgb, depth, poses, valid, times = make_frames(rng)
+    p = write_sequence(tmp_path / "s.zarr", rgb, depth, poses, valid, times, INTR, frames_per_shard=4)
+    inner = json.loads((p / "rgb" / "zarr.json").read_text())["codecs"][0]["configuration"]["codecs"]
+    assert [c["name"] for c in inner] == ["sixdof.axis_delta", "bytes", "zstd"]
+    assert inner[0]["configuration"] == {"axis": 2}
+    assert zarr.open_group(str(p), mode="r").attrs["format_version"] == 2
+    np.save(tmp_path / "rgb.npy", rgb)
+    code = ("import sys, numpy as np, zarr; a = zarr.open_group(sys.argv[1], mode='r')['rgb'][...]; "
+            "assert 'sixdof.sequences' not in sys.modules; sys.exit(0 if np.array_equal(a, np.load(sys.argv[2])) else 3)")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    out = subprocess.run([sys.executable, "-c", code, str(p), str(tmp_path / "rgb.npy")], env=env,
+                         capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-2000:]
+
+
+def test_format_version_1_stores_are_still_read(tmp_path, rng):
+    rgb, depth, poses, valid, times = make_frames(rng)
+    p = write_sequence(tmp_path / "v1.zarr", rgb, depth, poses, valid, times, INTR, frames_per_shard=4, format_version=1)
+    inner = zarr.open_group(str(p), mode="r")["rgb"].metadata.to_dict()["codecs"][0]["configuration"]["codecs"]
+    assert [c["name"] for c in inner] == ["bytes", "blosc"]
+    seq = open_sequence(p)
+    assert seq.attrs["format_version"] == 1 and np.array_equal(seq.rgb(slice(None)), rgb)
+    with pytest.raises(ValueError, match="format_version 3"):
+        write_sequence(tmp_path / "v3.zarr", rgb, depth, poses, valid, times, INTR, format_version=3)
+    assert not (tmp_path / "v3.zarr").exists()

@@ -16,7 +16,8 @@ timestamps     float64  (N,)             seconds on the Kinect clock, strictly i
 =============  =======  ===============  ==========================================================
 
 Image arrays use one frame per chunk, grouped into shards of ``frames_per_shard`` frames (one file
-each), compressed with Blosc/zstd. Group attributes: ``format``, ``format_version``, ``object``,
+each); the colour array is "Sub"-predicted (:mod:`sixdof.zarr_codecs`) and zstd-compressed, the
+others Blosc/zstd (:func:`_image_codecs`). Group attributes: ``format``, ``format_version``, ``object``,
 ``sequence``, ``scenario``, ``params``, ``fps``, ``n_frames``, ``frames_per_shard``,
 ``intrinsics`` (:class:`sixdof.camera.Intrinsics` as a dict), ``depth_unit`` = ``"mm"``,
 ``pose_convention``, ``provenance`` and ``complete``.
@@ -38,7 +39,7 @@ from .camera import Intrinsics, depth_mm_to_m
 from .geometry import is_pose
 
 FORMAT_NAME = "sixdof-sequence"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2      # 2: the colour array's "Sub" prediction and zstd 1 (1: Blosc/zstd 3); both are read
 POSE_CONVENTION = "T_obj_to_cam: object mesh frame to colour camera, metres, OpenCV camera frame (x right, y down, z forward)"
 IMAGE_ARRAYS = ("rgb", "depth")
 REQUIRED_ARRAYS = {
@@ -55,20 +56,41 @@ class SequenceFormatError(ValueError):
 
 
 def _compressor():
-    """Blosc/zstd level 3, bit-shuffled. Measured on dog's ``interaction_hard`` (45 frames, 640x360;
-    OpenCV PNGs of the same frames: 15.2 MiB RGB, 8.7 MiB depth): 19.9 / 7.6 MiB, 1.4 ms a frame
-    to read a shard. Byte shuffle or none: 21.2 MiB RGB; zstd 9: 18.7 / 7.2 MiB but 9 s to write;
-    1 MiB Blosc blocks: 19.2 / 7.5; chunks of 4 or 16 frames gain nothing (the sensor noise
-    differs frame to frame). A planar transpose and a byte delta before zstd (PNG's own
-    prediction) reach 16.5 MiB RGB, under the PNGs, but the transpose makes a shard read 4.3 ms a
-    frame, a third of the read speed: the store stays about 1.08x the PNG folder's size."""
+    """Blosc/zstd level 3, bit-shuffled: the depth, extra and small arrays (the colour array:
+    :func:`_image_codecs`). Measured on dog's ``interaction_hard`` (45 frames, 640x360; OpenCV PNGs
+    of the same frames: 15.2 MiB RGB, 8.7 MiB depth): depth 7.6 MiB; zstd 9: 7.2 MiB but 9 s to
+    write; 1 MiB Blosc blocks: 7.5; chunks of 4 or 16 frames gain nothing (the sensor noise differs
+    frame to frame); PNG's "Sub" prediction before it (:class:`sixdof.zarr_codecs.AxisDelta`):
+    7.65 MiB, before zstd 1-3 alone: 8.4-9.0."""
     import zarr
 
     return zarr.codecs.BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
 
 
+def _image_codecs(name: str, format_version: int = FORMAT_VERSION) -> dict:
+    """``filters`` and ``compressors`` of an image array. Colour: PNG's "Sub" prediction along the
+    image width of each channel (:class:`sixdof.zarr_codecs.AxisDelta`, axis 2 of the
+    ``(frame, row, column, channel)`` chunk), then zstd level 1. Measured on dog's
+    ``interaction_hard`` (45 frames, per frame, this module's writer and reader alone): 15.4 MiB
+    against 15.2 for OpenCV's PNGs and 19.9 for the bit-shuffled Blosc/zstd 3 of format version 1,
+    decoded in 0.84 ms against 0.99 and encoded in 1.0 ms against 3.8. zstd 3 after the prediction:
+    16.3 MiB (zstd's level-1 parse keeps more of these short-range residuals as cheap literals);
+    a planar transpose first: 15.6 MiB; the gradient predictor (left + up - up-left) 0.4 MiB more
+    per 16 frames; a green-based colour difference after it: 15.9 MiB. Depth and the other arrays:
+    :func:`_compressor`; format version 1 used it for the colour array too."""
+    import zarr
+
+    from .zarr_codecs import AxisDelta
+
+    if name == "rgb" and format_version >= 2:
+        return {"filters": [AxisDelta(axis=2)], "compressors": zarr.codecs.ZstdCodec(level=1)}
+    return {"compressors": _compressor()}
+
+
 class SequenceWriter:
     """Stream frames into a new sequence store; whole shards are written at once.
+    ``format_version=1`` writes the previous version's codecs (:func:`_image_codecs`), for
+    compatibility checks and as the baseline of ``scripts/benchmark_sequences.py``.
 
     >>> with SequenceWriter(path, n_frames, intrinsics, attrs) as w:   # doctest: +SKIP
     ...     for f in frames:
@@ -76,11 +98,14 @@ class SequenceWriter:
     """
 
     def __init__(self, path, n_frames: int, intrinsics: Intrinsics, attrs: dict | None = None,
-                 frames_per_shard: int = 16, extra: dict | None = None):
+                 frames_per_shard: int = 16, extra: dict | None = None, *, format_version: int = FORMAT_VERSION):
         import zarr
 
         if n_frames < 1:
             raise ValueError(f"{path}: a sequence needs at least one frame")
+        if format_version not in (1, FORMAT_VERSION):
+            raise ValueError(f"{path}: format_version {format_version!r}: this code writes 1 or {FORMAT_VERSION}")
+        self.format_version = int(format_version)
         self.path = Path(path)
         self.n = int(n_frames)
         self.intr = intrinsics
@@ -101,7 +126,7 @@ class SequenceWriter:
         for name, (shape, dt) in frame_shapes.items():
             self.arrays[name] = self.group.create_array(
                 name, shape=(self.n,) + shape, dtype=dt, chunks=(1,) + shape,
-                shards=(min(self.fps, self.n),) + shape, compressors=_compressor(), fill_value=0,
+                shards=(min(self.fps, self.n),) + shape, **_image_codecs(name, self.format_version), fill_value=0,
                 config={"write_empty_chunks": True},
             )
         self._buf = {name: [] for name in self.arrays}
@@ -186,7 +211,7 @@ class SequenceWriter:
                                             config={"write_empty_chunks": True})  # every chunk on disk: checkable
                 a[...] = data
         attrs = {
-            "format": FORMAT_NAME, "format_version": FORMAT_VERSION,
+            "format": FORMAT_NAME, "format_version": self.format_version,
             "object": "", "sequence": "", "scenario": "", "params": {}, "fps": 30.0,
             **self.attrs,
             "n_frames": self.n, "frames_per_shard": self.fps,
@@ -217,7 +242,8 @@ class SequenceWriter:
 
 
 def write_sequence(path, rgb, depth_mm, poses, valid, timestamps_s, intrinsics: Intrinsics,
-                   attrs: dict | None = None, extra: dict | None = None, frames_per_shard: int = 16) -> Path:
+                   attrs: dict | None = None, extra: dict | None = None, frames_per_shard: int = 16, *,
+                   format_version: int = FORMAT_VERSION) -> Path:
     """Write a whole sequence held in memory. ``extra`` maps names to (N, ...) arrays."""
     n = len(rgb)
     poses = np.asarray(poses, dtype=np.float64)
@@ -225,7 +251,7 @@ def write_sequence(path, rgb, depth_mm, poses, valid, timestamps_s, intrinsics: 
         raise ValueError(f"{path}: poses must have shape ({n}, 4, 4), got {poses.shape}")
     extra = extra or {}
     spec = {k: (np.asarray(v).dtype, np.asarray(v).shape[1:]) for k, v in extra.items()}
-    with SequenceWriter(path, n, intrinsics, attrs, frames_per_shard, spec) as w:
+    with SequenceWriter(path, n, intrinsics, attrs, frames_per_shard, spec, format_version=format_version) as w:
         for i in range(n):
             w.append(rgb[i], depth_mm[i], poses[i], valid[i], timestamps_s[i],
                      **{k: np.asarray(v)[i] for k, v in extra.items()})
@@ -310,6 +336,8 @@ def chunk_file_counts(array_dir: Path, arr) -> tuple[int, int]:
 def open_sequence(path) -> Sequence:
     """Open and validate a sequence store; raises :class:`SequenceFormatError` naming the problem."""
     import zarr
+
+    from . import zarr_codecs  # noqa: F401  (registers the colour array's codec with zarr)
 
     path = Path(path)
     if not path.exists():

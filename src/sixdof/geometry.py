@@ -6,9 +6,8 @@ Conventions (docs/conventions.md repeats them for users):
 * ``T_a_to_b`` (the paper's :math:`T_a^b`) maps a point expressed in frame ``a`` into frame ``b``:
   :math:`p_b = R p_a + t`.  Composition reads right to left:
   ``T_a_to_c = T_b_to_c @ T_a_to_b``.
-* Lengths are metres everywhere inside the package. A quantity in millimetres carries ``_mm`` in
-  its name (raw Vicon logs, depth PNGs, BOP files) and is converted with :func:`mm_to_m` /
-  :func:`m_to_mm` at the boundary, never with a bare ``1000``.
+* Lengths are metres everywhere inside the package, converted at file boundaries by
+  :mod:`sixdof.units` (re-exported here): ``mm_to_m`` / ``m_to_mm``, never a bare ``1000``.
 * Camera frames follow OpenCV: x right, y down, z forward (an object in front has z > 0).
   The authors' release uses OpenGL (x right, y up, z backward):
   :func:`opencv_to_opengl` / :func:`opengl_to_opencv` convert object-to-camera poses.
@@ -24,31 +23,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-MM_PER_M = 1000.0
+from .units import MM_PER_M, m_to_mm, mm_to_m, ms_to_s, s_to_ms  # noqa: F401  (re-exported: sixdof.units is their home)
 
 # diag(1, -1, -1, 1): flips the camera's y and z axes (OpenCV <-> OpenGL camera frame).
 _CV_GL_FLIP = np.diag([1.0, -1.0, -1.0, 1.0])
-
-
-# --------------------------------------------------------------------------------------- units
-def mm_to_m(x_mm):
-    """Millimetres to metres: :math:`x_m = x_{mm} / 1000`."""
-    return np.asarray(x_mm, dtype=np.float64) / MM_PER_M
-
-
-def m_to_mm(x_m):
-    """Metres to millimetres: :math:`x_{mm} = 1000 x_m`."""
-    return np.asarray(x_m, dtype=np.float64) * MM_PER_M
-
-
-def s_to_ms(x_s):
-    """Seconds to milliseconds: :math:`x_{ms} = 1000 x_s` (scalars or arrays)."""
-    return np.asarray(x_s, dtype=np.float64) * 1000.0
-
-
-def ms_to_s(x_ms) -> float:
-    """Milliseconds to seconds (a scalar duration): :math:`x_s = x_{ms} / 1000`."""
-    return float(x_ms) / 1000.0
 
 
 # --------------------------------------------------------------------------------------- poses

@@ -66,7 +66,7 @@ def parse_dataset_name(name: str) -> dict:
 def dataset_spec(name: str, synth_cfg: dict) -> dict:
     """The :class:`sixdof.synth.PairSpec` fields of one pair store: its name fixes the sampler,
     Dt (mm in the name, metres here) and Dr; the ``synth`` config section the rest."""
-    from .geometry import mm_to_m  # numpy and scipy: imported only when called
+    from .units import mm_to_m  # numpy: imported only when called
 
     d, s = parse_dataset_name(name), synth_cfg
     return {"crop_px": s["crop_px"], "dt_m": mm_to_m(d["dt_mm"]), "dr_deg": float(d["dr_deg"]), "sampler": d["sampler"],

@@ -71,12 +71,13 @@ def _image_codecs(name: str, format_version: int = FORMAT_VERSION) -> dict:
     """``filters`` and ``compressors`` of an image array. Colour: PNG's "Sub" prediction along the
     image width of each channel (:class:`sixdof.zarr_codecs.AxisDelta`, axis 2 of the
     ``(frame, row, column, channel)`` chunk), then zstd level 1. Measured on dog's
-    ``interaction_hard`` (45 frames, per frame, this module's writer and reader alone): 15.4 MiB
+    ``interaction_hard`` (45 frames, numcodecs on one frame at a time, without zarr): 15.4 MiB
     against 15.2 for OpenCV's PNGs and 19.9 for the bit-shuffled Blosc/zstd 3 of format version 1,
-    decoded in 0.84 ms against 0.99 and encoded in 1.0 ms against 3.8. zstd 3 after the prediction:
-    16.3 MiB (zstd's level-1 parse keeps more of these short-range residuals as cheap literals);
-    a planar transpose first: 15.6 MiB; the gradient predictor (left + up - up-left) 0.4 MiB more
-    per 16 frames; a green-based colour difference after it: 15.9 MiB. Depth and the other arrays:
+    decoded in 0.84 ms a frame against 0.99, encoded in 1.0 ms against 3.8. After the same
+    prediction: zstd 2 15.6 MiB, zstd 3 16.3, bit-shuffled Blosc 29.2; a planar transpose before
+    it 15.6; the gradient predictor (left + up - up-left) instead 4 % more; a green-based colour
+    difference after it 15.9. Through zarr, a shard at a time (``scripts/benchmark_sequences.py``),
+    version 2 read at 4.9x the PNG folder's speed, version 1 at 5.3x (one run). Depth and the other arrays:
     :func:`_compressor`; format version 1 used it for the colour array too."""
     import zarr
 

@@ -168,3 +168,26 @@ def test_format_version_1_stores_are_still_read(tmp_path, rng):
     with pytest.raises(ValueError, match="format_version 3"):
         write_sequence(tmp_path / "v3.zarr", rgb, depth, poses, valid, times, INTR, format_version=3)
     assert not (tmp_path / "v3.zarr").exists()
+
+
+@pytest.mark.parametrize("configuration, message", [
+    ({"axis": -1}, "axis must be a non-negative integer"),
+    ({"axis": 2, "stride": 3}, "configuration must be"),
+    (None, "unreadable metadata"),
+])
+def test_bad_codec_metadata_names_the_file(tmp_path, rng, configuration, message):
+    import json
+
+    rgb, depth, poses, valid, times = make_frames(rng)
+    p = write_sequence(tmp_path / "s.zarr", rgb, depth, poses, valid, times, INTR)
+    meta_path = p / "rgb" / "zarr.json"
+    meta = json.loads(meta_path.read_text())
+    inner = meta["codecs"][0]["configuration"]["codecs"][0]
+    if configuration is None:
+        inner["name"] = "somebody.unknown_codec"
+    else:
+        inner["configuration"] = configuration
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(SequenceFormatError, match=message) as err:
+        open_sequence(p)
+    assert str(meta_path) in str(err.value)

@@ -368,11 +368,20 @@ def open_sequence(path) -> Sequence:
         raise SequenceFormatError(f"{path}: bad intrinsics attribute ({exc})") from None
     expected_shape = {"rgb": (n, intr.height, intr.width, 3), "depth": (n, intr.height, intr.width),
                       "poses": (n, 4, 4), "valid": (n,), "timestamps": (n,)}
-    names = set(group.array_keys())
+    arrays = {}
+    for name in sorted(p.name for p in path.iterdir() if (p / "zarr.json").is_file()):
+        try:  # an array's metadata names its codecs; a bad one (unknown codec, bad configuration) fails here
+            node = group[name]
+        except Exception as exc:
+            raise SequenceFormatError(f"{path}: array {name!r} has unreadable metadata in {path / name / 'zarr.json'} "
+                                      f"({type(exc).__name__}: {exc})") from None
+        if isinstance(node, zarr.Array):
+            arrays[name] = node
+    names = set(arrays)
     for name, dtype in REQUIRED_ARRAYS.items():
         if name not in names:
             raise SequenceFormatError(f"{path}: missing array {name!r}")
-        arr = group[name]
+        arr = arrays[name]
         if arr.dtype != np.dtype(dtype):
             raise SequenceFormatError(f"{path}: array {name!r} has dtype {arr.dtype}, expected {np.dtype(dtype)}")
         if tuple(arr.shape) != expected_shape[name]:
@@ -380,10 +389,10 @@ def open_sequence(path) -> Sequence:
     for name in list(IMAGE_ARRAYS) + list(attrs.get("extra_arrays", [])):
         if name not in names:
             raise SequenceFormatError(f"{path}: missing array {name!r}")
-        if group[name].shape[0] != n:
-            raise SequenceFormatError(f"{path}: array {name!r} has {group[name].shape[0]} frames, expected {n}")
+        if arrays[name].shape[0] != n:
+            raise SequenceFormatError(f"{path}: array {name!r} has {arrays[name].shape[0]} frames, expected {n}")
     for name in list(REQUIRED_ARRAYS) + list(attrs.get("extra_arrays", [])):
-        have, want = chunk_file_counts(path / name, group[name])
+        have, want = chunk_file_counts(path / name, arrays[name])
         if have != want:
             raise SequenceFormatError(f"{path}: array {name!r} is truncated: {have} of {want} chunk files present "
                                       f"under {path / name / 'c'}")

@@ -32,8 +32,7 @@ AXIS_DELTA = "sixdof.axis_delta"
 def delta_encode(x: np.ndarray, axis: int) -> np.ndarray:
     """Residuals ``r`` of ``x`` along ``axis`` (module docstring), same dtype and shape."""
     x = np.asarray(x)
-    if x.dtype.kind != "u":
-        raise TypeError(f"{AXIS_DELTA}: unsigned integers only, got {x.dtype}")
+    _check(x, axis)
     r = x.copy()
     hi = [slice(None)] * x.ndim
     lo = [slice(None)] * x.ndim
@@ -42,11 +41,17 @@ def delta_encode(x: np.ndarray, axis: int) -> np.ndarray:
     return r
 
 
+def _check(x: np.ndarray, axis: int) -> None:
+    if x.dtype.kind != "u":
+        raise TypeError(f"{AXIS_DELTA}: unsigned integers only, got {x.dtype}")
+    if not 0 <= axis < x.ndim:
+        raise ValueError(f"{AXIS_DELTA}: axis {axis} of a chunk with {x.ndim} dimensions")
+
+
 def delta_decode(r: np.ndarray, axis: int) -> np.ndarray:
     """``x`` from its residuals along ``axis``: the running sum modulo 2**bits."""
     r = np.asarray(r)
-    if r.dtype.kind != "u":
-        raise TypeError(f"{AXIS_DELTA}: unsigned integers only, got {r.dtype}")
+    _check(r, axis)
     return np.cumsum(r, axis=axis, dtype=r.dtype)
 
 
@@ -66,6 +71,8 @@ class AxisDelta(ArrayArrayCodec):
     @classmethod
     def from_dict(cls, data):
         _, configuration = parse_named_configuration(data, AXIS_DELTA)
+        if set(configuration) != {"axis"}:
+            raise ValueError(f"{AXIS_DELTA}: configuration must be {{'axis': <int>}}, got {configuration!r}")
         return cls(**configuration)
 
     def to_dict(self):

@@ -55,7 +55,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         stores = {}
-        for version in (FORMAT_VERSION, 1):
+        keys = {FORMAT_VERSION: "zarr", 1: "zarr_v1"}  # format version -> prefix of its results
+        for version, key in keys.items():
             t = []
             for k in range(args.repeat):
                 p = tmp / f"v{version}_{k}.zarr"
@@ -64,7 +65,6 @@ def main() -> None:
                                format_version=version)
                 t.append(time.perf_counter() - t0)
             stores[version] = tmp / f"v{version}_0.zarr"
-            key = "zarr" if version == FORMAT_VERSION else "zarr_v1"
             res[f"{key}_write_fps"] = n / min(t)
             res[f"{key}_bytes"] = du(stores[version])
         t, t_new = [], []
@@ -85,7 +85,7 @@ def main() -> None:
         res["export_png_bytes"] = sum(du(p) for p in (tmp / "export0").iterdir() if p.is_dir())
         times = {k: [] for k in ("zarr_read", "zarr_block_read", "zarr_v1_read", "zarr_v1_block_read", "png_read")}
         for _ in range(args.repeat):
-            for version, key in ((FORMAT_VERSION, "zarr"), (1, "zarr_v1")):
+            for version, key in keys.items():
                 s = open_sequence(stores[version])
                 t0 = time.perf_counter()
                 for i in range(n):
@@ -109,14 +109,15 @@ def main() -> None:
     Path(args.out).write_text(json.dumps(res, indent=2) + "\n")
     print(f"{n} frames of {res['image'][1]}x{res['image'][0]}")
     print(f"{'':22s} {'write fps':>10s} {'read fps':>10s} {'block fps':>10s} {'MiB':>8s}")
-    for label, key in ((f"zarr (version {FORMAT_VERSION})", "zarr"), ("zarr (version 1)", "zarr_v1")):
-        print(f"{label:22s} {res[key + '_write_fps']:10.1f} {res[key + '_read_fps']:10.1f} "
+    for version, key in keys.items():
+        print(f"{f'zarr (version {version})':22s} {res[key + '_write_fps']:10.1f} {res[key + '_read_fps']:10.1f} "
               f"{res[key + '_block_read_fps']:10.1f} {res[key + '_bytes'] / 2**20:8.1f}")
     print(f"{'PNG folder':22s} {res['png_write_fps']:10.1f} {res['png_read_fps']:10.1f} {'':10s} {res['png_bytes'] / 2**20:8.1f}")
     print(f"store against the PNG folder: {res['block_read_vs_png']:.2f}x the read speed (a shard at a time), "
           f"{res['bytes_vs_png']:.2f}x the size")
     print(f"release export: naive {res['export_naive_fps']:.1f} frames/s, ours {res['export_fps']:.1f} frames/s "
           f"({args.threads} threads): {res['export_speedup']:.2f}x; {res['export_png_bytes'] / 2**20:.1f} MiB")
+
 
 if __name__ == "__main__":
     main()

@@ -1,5 +1,8 @@
+import json
 import os
 import shutil
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -7,7 +10,9 @@ import zarr
 
 from sixdof import geometry as g
 from sixdof.camera import Intrinsics
+from sixdof.formats import read_json
 from sixdof.sequences import SequenceFormatError, SequenceWriter, open_sequence, write_sequence
+from sixdof.zarr_codecs import delta_decode, delta_encode
 
 INTR = Intrinsics(60.0, 60.0, 23.5, 15.5, 48, 32)
 
@@ -121,8 +126,6 @@ def test_wrong_dtype_is_detected(tmp_path, rng):
 
 
 def test_axis_delta_known_answer_wraps_and_inverts(rng):
-    from sixdof.zarr_codecs import delta_decode, delta_encode
-
     x = np.array([[3, 250, 1], [0, 0, 255]], dtype=np.uint8)
     r = delta_encode(x, axis=1)
     # 250 - 3 = 247; 1 - 250 = -249 = 7 (mod 256); 255 - 0 = 255
@@ -139,13 +142,9 @@ def test_axis_delta_known_answer_wraps_and_inverts(rng):
 def test_colour_array_is_sub_predicted_and_plain_zarr_reads_it(tmp_path, rng):
     """The store names its codec, and a process that imports only zarr reads the colour array: zarr
     loads ``sixdof.zarr_codecs`` alone through the package's ``zarr.codecs`` entry point."""
-    import json
-    import subprocess
-    import sys
-
     rgb, depth, poses, valid, times = make_frames(rng)
     p = write_sequence(tmp_path / "s.zarr", rgb, depth, poses, valid, times, INTR, frames_per_shard=4)
-    inner = json.loads((p / "rgb" / "zarr.json").read_text())["codecs"][0]["configuration"]["codecs"]
+    inner = read_json(p / "rgb" / "zarr.json")["codecs"][0]["configuration"]["codecs"]
     assert [c["name"] for c in inner] == ["sixdof.axis_delta", "bytes", "zstd"]
     assert inner[0]["configuration"] == {"axis": 2}
     assert zarr.open_group(str(p), mode="r").attrs["format_version"] == 2
@@ -176,12 +175,10 @@ def test_format_version_1_stores_are_still_read(tmp_path, rng):
     (None, "unreadable metadata"),
 ])
 def test_bad_codec_metadata_names_the_file(tmp_path, rng, configuration, message):
-    import json
-
     rgb, depth, poses, valid, times = make_frames(rng)
     p = write_sequence(tmp_path / "s.zarr", rgb, depth, poses, valid, times, INTR)
     meta_path = p / "rgb" / "zarr.json"
-    meta = json.loads(meta_path.read_text())
+    meta = read_json(meta_path)
     inner = meta["codecs"][0]["configuration"]["codecs"][0]
     if configuration is None:
         inner["name"] = "somebody.unknown_codec"

@@ -75,9 +75,10 @@ def _image_codecs(name: str, format_version: int = FORMAT_VERSION) -> dict:
     against 15.2 for OpenCV's PNGs and 19.9 for the bit-shuffled Blosc/zstd 3 of format version 1,
     decoded in 0.84 ms a frame against 0.99, encoded in 1.0 ms against 3.8. After the same
     prediction: zstd 2 15.6 MiB, zstd 3 16.3, bit-shuffled Blosc 29.2; a planar transpose before
-    it 15.6; the gradient predictor (left + up - up-left) instead 4 % more; a green-based colour
+    it 15.6; the gradient predictor (left + up - up-left) instead, at zstd 3: 4 % more; a green-based colour
     difference after it 15.9. Through zarr, a shard at a time (``scripts/benchmark_sequences.py``),
-    version 2 read at 4.9x the PNG folder's speed, version 1 at 5.3x (one run). Depth and the other arrays:
+    version 2 read at 2.77-4.87x the PNG folder's speed in four runs, version 1 at 2.97-5.34x in the same
+    runs (8-21 % faster: the running sum costs about 0.5 ms a frame). Depth and the other arrays:
     :func:`_compressor`; format version 1 used it for the colour array too."""
     import zarr
 

@@ -15,7 +15,7 @@ along that axis (the other axes untouched), and the decoder's running sum
 inverts it exactly. On the colour arrays the axis is the image width of one channel: neighbouring
 pixels of a channel differ by the sensor noise and edges, so the residuals are small numbers that
 zstd codes in fewer bits than the raw intensities (measured in
-:func:`sixdof.sequences._compressor`)."""
+:func:`sixdof.sequences._image_codecs`)."""
 from __future__ import annotations
 
 import asyncio
@@ -29,6 +29,13 @@ from zarr.registry import register_codec
 AXIS_DELTA = "sixdof.axis_delta"
 
 
+def _check(x: np.ndarray, axis: int) -> None:
+    if x.dtype.kind != "u":
+        raise TypeError(f"{AXIS_DELTA}: unsigned integers only, got {x.dtype}")
+    if not 0 <= axis < x.ndim:
+        raise ValueError(f"{AXIS_DELTA}: axis {axis} of a chunk with {x.ndim} dimensions")
+
+
 def delta_encode(x: np.ndarray, axis: int) -> np.ndarray:
     """Residuals ``r`` of ``x`` along ``axis`` (module docstring), same dtype and shape."""
     x = np.asarray(x)
@@ -39,13 +46,6 @@ def delta_encode(x: np.ndarray, axis: int) -> np.ndarray:
     hi[axis], lo[axis] = slice(1, None), slice(None, -1)
     np.subtract(x[tuple(hi)], x[tuple(lo)], out=r[tuple(hi)])  # unsigned: wraps modulo 2**bits
     return r
-
-
-def _check(x: np.ndarray, axis: int) -> None:
-    if x.dtype.kind != "u":
-        raise TypeError(f"{AXIS_DELTA}: unsigned integers only, got {x.dtype}")
-    if not 0 <= axis < x.ndim:
-        raise ValueError(f"{AXIS_DELTA}: axis {axis} of a chunk with {x.ndim} dimensions")
 
 
 def delta_decode(r: np.ndarray, axis: int) -> np.ndarray:

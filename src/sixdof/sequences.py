@@ -78,7 +78,7 @@ def _image_codecs(name: str, format_version: int = FORMAT_VERSION) -> dict:
     it 15.6; the gradient predictor (left + up - up-left) instead, at zstd 3: 4 % more; a green-based colour
     difference after it 15.9. Through zarr, a shard at a time (``scripts/benchmark_sequences.py``),
     version 2 read at 2.77-4.87x the PNG folder's speed in four runs, version 1 at 2.97-5.34x in the same
-    runs (8-21 % faster: the running sum costs about 0.5 ms a frame). Depth and the other arrays:
+    runs (2-21 % faster: the running sum costs about 0.5 ms a frame). Depth and the other arrays:
     :func:`_compressor`; format version 1 used it for the colour array too."""
     import zarr
 

@@ -58,3 +58,6 @@ evaluate:
   # on dragon this cut Ours specific's stability jitter from 1.7-2.6 to 0.8-1.4 mm per frame
   # (3 mm / 3 deg: 1.0-1.6; 8 poses cost more than the 25 fps budget at 3 iterations)
   pose_samples: {count: 4, mm: 5.0, deg: 5.0}
+  # every deep tracker keeps, of its estimate, the half step and the network's step, the pose whose
+  # render fits the observed depth best (the authors: every step; docs/tracking.md "The depth check")
+  depth_check: {enabled: true, truncation_mm: 20}

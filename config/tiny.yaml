@@ -32,3 +32,5 @@ models:
 evaluate:
   # a smaller forest for the Tan et al. tracker: its training dominated the tiny run's tracking
   tan2015: {n_train: 800, n_trees: 12}
+  # as config.yaml: the deep trackers' steps are checked against the observed depth
+  depth_check: {enabled: true}

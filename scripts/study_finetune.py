@@ -48,6 +48,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--iterations", type=int, default=3)
     ap.add_argument("--pose-samples", type=float, nargs=3, metavar=("K", "MM", "DEG"), default=None)
+    ap.add_argument("--depth-check", type=float, default=None, metavar="MM",
+                    help="check each step against the observed depth, truncated at MM (evaluate.depth_check; 0: off); "
+                         "default: the run's")
     ap.add_argument("--filter", type=float, nargs=3, metavar=("ALPHA_T", "ALPHA_R", "BETA"), default=None,
                     help="run the tracker behind an alpha-beta filter (sixdof.trackers.filters; docs/tracking.md)")
     ap.add_argument("--only", default="", help="score only the sequences whose name starts with this")
@@ -86,7 +89,9 @@ def main() -> None:
         print(f"trained in {time.perf_counter() - t0:.0f} s: validation loss {summary['best_val_loss']:.4f}; {corr}")
     ps = ev["pose_samples"] if a.pose_samples is None else \
         {"count": int(a.pose_samples[0]), "mm": a.pose_samples[1], "deg": a.pose_samples[2]}
-    settings = {**tracker_settings({"kind": "deep"}, ev), "iterations": a.iterations, "device": "cpu", "pose_samples": ps}
+    dc = ev["depth_check"] if a.depth_check is None else {"enabled": a.depth_check > 0, "truncation_mm": a.depth_check or 20.0}
+    settings = {**tracker_settings({"kind": "deep"}, ev), "iterations": a.iterations, "device": "cpu", "pose_samples": ps,
+                "depth_check": dc}
     sheet = read_objects_sheet(run / cfg["objects_sheet"])
     scores = []
     for o in objects:

@@ -113,7 +113,8 @@ def test_a_tracker_depends_only_on_its_own_settings():
     from sixdof.plan import tracker_settings
 
     cfg = {**EVAL, "reset_every": 15, "iterations": 3, "device": "auto", "icp": {"enabled": True, "n_iter": 10},
-           "tan2015": {"enabled": True, "n_trees": 40}, "pose_samples": {"count": 1, "mm": 3.0, "deg": 3.0}}
+           "tan2015": {"enabled": True, "n_trees": 40}, "pose_samples": {"count": 1, "mm": 3.0, "deg": 3.0},
+           "depth_check": {"enabled": False, "truncation_mm": 20.0}}
     other = {**cfg, "external": {"theirs": "/x"}, "tan2015": {"enabled": True, "n_trees": 80}, "iterations": 2}
     icp = {"kind": "icp"}
     assert tracker_settings(icp, cfg) == tracker_settings(icp, other)
@@ -122,3 +123,6 @@ def test_a_tracker_depends_only_on_its_own_settings():
     sampled = {**cfg, "pose_samples": {"count": 4, "mm": 3.0, "deg": 3.0}}
     assert tracker_settings({"kind": "deep"}, cfg) != tracker_settings({"kind": "deep"}, sampled)
     assert tracker_settings(icp, cfg) == tracker_settings(icp, sampled)
+    checked = {**cfg, "depth_check": {"enabled": True, "truncation_mm": 20.0}}
+    assert tracker_settings({"kind": "deep"}, cfg) != tracker_settings({"kind": "deep"}, checked)
+    assert tracker_settings(icp, cfg) == tracker_settings(icp, checked)

@@ -178,11 +178,44 @@ def test_deep_tracker_sees_what_training_pairs_show(data_dir, tmp_path):
         single.reset(fr[1], apply_pose_change(start, o[:3], o[3:]))
         ends.append(single.track(fr[1]))
     assert np.allclose(got, mean_pose(np.stack(ends)), atol=1e-5) and sampled.metadata()["pose_samples"] == 4
+    # the depth check: the pose it keeps fits the frame's depth no worse than where it started
+    from sixdof.trackers.render_compare import truncated_depth_residual
+
+    checked = DeepTracker(tmp_path / "m", mesh, 0.12, iterations=2, pose_samples=4, depth_check_mm=20.0)
+
+    def cost(P, frame):
+        win = checked.crops.window(P, frame.intrinsics)
+        _, _, _, dep, msk = checked.crops.render(P, frame.intrinsics, rgb=False)
+        return truncated_depth_residual(checked.crops.observed(frame, win)[1], dep[None], msk[None], 0.02)[0]
+
+    for k in (1, 2, 3):
+        checked.reset(fr[k], start)
+        before = cost(start, fr[k])
+        got = checked.track(fr[k])
+        assert np.isfinite(got).all() and cost(got, fr[k]) <= before + 1e-9
+    assert sum(checked.stats().values()) == 6 and set(checked.stats()) == {"full", "half", "none"}
+    assert checked.metadata()["depth_check_mm"] == 20.0 and sampled.metadata()["depth_check_mm"] is None
+    assert sampled.stats() == {}
     off = pose_sample_offsets(5, 0.003, 0.05)
     assert off.shape == (5, 6) and np.allclose(off.sum(axis=0), 0) and np.allclose(off[-1], 0)
     assert np.array_equal(off, pose_sample_offsets(5, 0.003, 0.05)) and not pose_sample_offsets(1, 1, 1).any()
     with pytest.raises(ValueError, match="at least 1"):
         pose_sample_offsets(0, 0.003, 0.05)
+
+
+def test_truncated_depth_residual_known_answer():
+    """Hand-computed means: residuals 5 mm and 1 mm, a hole and an occluder in front count the
+    truncation (20 mm); a render with too few pixels scores infinity."""
+    from sixdof.trackers.render_compare import truncated_depth_residual
+
+    obs = np.array([[1.000, 1.004, 0.0], [0.5, 2.0, 2.0]])
+    ren = np.full((2, 2, 3), 1.005)
+    mask = np.zeros((2, 2, 3), bool)
+    mask[0, 0, :2] = True                      # residuals 5 mm and 1 mm
+    mask[1] = [[True, True, True], [True, False, False]]  # 5, 1, hole (20), occluder 505 -> 20
+    c = truncated_depth_residual(obs, ren, mask, 0.02, min_pixels=2)
+    assert np.allclose(c, [(0.005 + 0.001) / 2, (0.005 + 0.001 + 0.02 + 0.02) / 4])
+    assert np.isinf(truncated_depth_residual(obs, ren, mask, 0.02, min_pixels=3)[0])
 
 
 def test_random_forest_tracker_follows_a_rendered_object(data_dir, tmp_path):

@@ -271,11 +271,12 @@ def forest_settings(eval_cfg: dict) -> dict:
 def tracker_settings(entry: dict, eval_cfg: dict) -> dict:
     """The part of the ``evaluate`` config one tracker's jobs depend on (their Snakemake params:
     adding a tracker or changing another's settings must not rerun this one): the protocol
-    settings, plus the iterations, device and pose samples of a deep tracker or the section of its
+    settings, plus the iterations, device, pose samples and depth check of a deep tracker or the section of its
     kind."""
     out = {"reset_every": eval_cfg["reset_every"], "failure": dict(eval_cfg["failure"])}
     if entry["kind"] == "deep":
-        out.update(iterations=eval_cfg["iterations"], device=eval_cfg["device"], pose_samples=dict(eval_cfg["pose_samples"]))
+        out.update(iterations=eval_cfg["iterations"], device=eval_cfg["device"], pose_samples=dict(eval_cfg["pose_samples"]),
+                   depth_check=dict(eval_cfg["depth_check"]))
     elif entry["kind"] == "icp":
         out["icp"] = dict(eval_cfg["icp"])
     elif entry["kind"] == "tan2015":  # the forest's own settings are its model's (rule train_forest)

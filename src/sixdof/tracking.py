@@ -26,10 +26,11 @@ def make_tracker(entry: dict, obj: str, mesh_path, width_m: float, eval_cfg: dic
         from .trackers.render_compare import DeepTracker
         from .training import select_device
 
-        ps = eval_cfg["pose_samples"]
+        ps, dc = eval_cfg["pose_samples"], eval_cfg.get("depth_check", {})
         return DeepTracker(model_dir, mesh_path, width_m, iterations=eval_cfg["iterations"],
                            device=select_device(eval_cfg["device"]), name=entry["name"], pose_samples=ps["count"],
-                           sample_mm=ps["mm"], sample_deg=ps["deg"])
+                           sample_mm=ps["mm"], sample_deg=ps["deg"],
+                           depth_check_mm=dc["truncation_mm"] if dc.get("enabled") else None)
     if kind == "icp":
         from .trackers.render_compare import ICPTracker
 
@@ -51,25 +52,31 @@ def track_sequences(tracker: Tracker, stores, out_paths, eval_cfg: dict, log=Non
     """Run ``tracker`` on each sequence store under the paper's protocol of its scenario
     (:func:`protocol_for`), against the store's ground truth, and write one prediction file per
     store (:func:`write_predictions`). Returns per-sequence summaries (frames, ms per frame,
-    failures)."""
+    failures, and the tracker's own counters on the sequence, :meth:`Tracker.stats`, which the
+    prediction file's metadata also holds)."""
     f = eval_cfg["failure"]
     summaries = []
     for store, out in zip(stores, out_paths):
+        before = tracker.stats()
         seq = open_sequence(store)
         sp = parse_sequence(seq.name)
         protocol = protocol_for(sp["scenario"], sp["params"])
         res = run_protocol(tracker, sequence_frames(seq, tracker.uses_images), seq.poses, seq.valid, protocol,
                            reset_every=eval_cfg["reset_every"], fail_t_m=mm_to_m(f["t_mm"]),
                            fail_r_deg=f["r_deg"], fail_frames=f["frames"])
+        counts = {k: v - before.get(k, 0) for k, v in tracker.stats().items()}
         meta = {**tracker.metadata(), "protocol": protocol, "object": seq.object, "sequence": seq.name}
+        if counts:
+            meta["stats"] = counts
         write_predictions(out, res, seq.timestamps, meta)
         tracked = ~res["reset"] & np.isfinite(res["pose"][:, 0, 0])
         ms = float(s_to_ms(np.median(res["time_s"][tracked]))) if tracked.any() else float("nan")
         summaries.append({"sequence": seq.name, "protocol": protocol, "frames": len(seq), "ms_per_frame": ms,
-                          "failures": int(res["failure"].sum())})
+                          "failures": int(res["failure"].sum()), "stats": counts})
         if log is not None:
-            log.info("%s/%s: %s, %d frames, %.1f ms per frame, %d failures", seq.object, seq.name, protocol,
-                     len(seq), ms, summaries[-1]["failures"])
+            log.info("%s/%s: %s, %d frames, %.1f ms per frame, %d failures%s", seq.object, seq.name, protocol,
+                     len(seq), ms, summaries[-1]["failures"],
+                     "".join(f", {k} {v}" for k, v in counts.items()))
     return summaries
 
 

@@ -386,6 +386,20 @@ properties:
           count: {type: integer, minimum: 1, maximum: 64, default: 1, description: Poses per iteration (1 none).}
           mm: {type: number, minimum: 0, default: 3.0, description: "Translation offset scale, mm (sigma / sqrt 3 per axis)."}
           deg: {type: number, minimum: 0, default: 3.0, description: "Rotation offset scale, degrees (sigma / sqrt 3 per axis)."}
+      depth_check:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: >-
+          The deep trackers' check of each iteration's step against the observed depth: of the
+          estimate, the half step and the network's full step, keep the pose whose render fits the
+          observed depth best (mean depth residual over the render's pixels, truncated at
+          truncation_mm; sixdof.trackers.render_compare.DeepTracker, docs/tracking.md "The depth
+          check"). Off by default, the authors' loop (config/paper.yaml); the same for every deep
+          tracker (Ours and Garon and Lalonde 2017), so that the tables compare networks.
+        properties:
+          enabled: {type: boolean, default: false}
+          truncation_mm: {type: number, exclusiveMinimum: 0, default: 20, description: "Truncation of the per-pixel depth residual, mm: a pixel off by more, with no observed depth or behind an occluder counts this much."}
       reset_every: {type: integer, minimum: 1, default: 15, description: Frames between resets to the ground truth (occlusion and interaction).}
       failure:
         type: object

@@ -38,6 +38,11 @@ class Tracker:
     def metadata(self) -> dict:
         return {"name": self.name, "class": f"{type(self).__module__}:{type(self).__qualname__}"}
 
+    def stats(self) -> dict:
+        """Counters of the tracker's own decisions since it was made (name -> int), for the job's
+        log and the prediction files; none by default."""
+        return {}
+
     def reset(self, frame: Frame, pose: np.ndarray) -> None:
         raise NotImplementedError
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..calibration import CalibrationError, icp_point_to_plane
 from ..camera import Intrinsics, crop_image, depth_to_points, object_crop_window
-from ..geometry import apply_pose_change, inverse, mean_pose, mm_to_m, transform_points
+from ..geometry import apply_pose_change, inverse, m_to_mm, mean_pose, mm_to_m, transform_points
 from ..meshes import crop_mesh, load_mesh
 from ..render import crop_renderer
 from ..synth import decode_labels, depth_normals, relative_depth, rendered_image
@@ -75,6 +75,28 @@ def pose_sample_offsets(count: int, sigma_t_m: float, sigma_r_rad: float, seed: 
     return out
 
 
+def truncated_depth_residual(observed_m, rendered_m, mask, truncation_m: float, min_pixels: int = 10) -> np.ndarray:
+    r"""The mean truncated depth residual of each of K renders against one observation, in metres:
+    over the render's object pixels :math:`M_k` (``mask`` (K, S, S)),
+
+    .. math:: c_k = \frac{1}{|M_k|} \sum_{u \in M_k} \min(|D_o(u) - D_k(u)|, \tau)
+
+    with ``observed_m`` :math:`D_o` (S, S) and ``rendered_m`` :math:`D_k` (K, S, S) in metres and
+    :math:`\tau` = ``truncation_m``. A pixel with no observed depth (:math:`D_o = 0`) counts
+    :math:`\tau`, as an occluder in front does (its residual is over :math:`\tau`), so that a pose
+    cannot lower its cost by hiding its pixels behind an occluder or a hole. :math:`c_k = \infty`
+    where :math:`|M_k|` < ``min_pixels``. The truncated residual of a robust registration cost
+    (as in truncated-signed-distance fusion): a pixel off by more than :math:`\tau` says only that
+    it does not fit."""
+    d_o = np.asarray(observed_m, np.float64)[None]
+    r = np.minimum(np.abs(d_o - np.asarray(rendered_m, np.float64)), float(truncation_m))
+    r = np.where(d_o > 0, r, float(truncation_m))
+    m = np.asarray(mask, bool)
+    n = m.reshape(len(m), -1).sum(axis=1)
+    total = np.where(m, r, 0.0).reshape(len(m), -1).sum(axis=1)
+    return np.where(n >= int(min_pixels), total / np.maximum(n, 1), np.inf)
+
+
 class DeepTracker(Tracker):
     """Garon et al. 2018's tracker with a trained model (:func:`sixdof.training.load_model`): per
     frame, ``iterations`` times: render at the current estimate, crop the observation with the
@@ -85,10 +107,20 @@ class DeepTracker(Tracker):
     (:func:`pose_sample_offsets`: ``sample_mm``, ``sample_deg``), predicts and applies the pose
     change from each (one render call, one batch through the network) and takes their mean
     (:func:`sixdof.geometry.mean_pose`): an average over the network's response near the
-    estimate, which cuts the frame-to-frame jitter its single prediction has."""
+    estimate, which cuts the frame-to-frame jitter its single prediction has.
+
+    With ``depth_check_mm`` :math:`\tau` (not None) each iteration's update is checked against the
+    observed depth, a line search over the network's step: of the estimate :math:`P`, the half
+    step :math:`\bar P(P, P')` (:func:`sixdof.geometry.mean_pose` of the two) and the full step
+    :math:`P'`, it keeps the one whose render fits the observation best
+    (:func:`truncated_depth_residual`, all three rendered in the window of :math:`P`), a tie going
+    to the larger step. The authors' tracker applies every step (``None``); the check keeps a
+    step that makes the render fit the observed depth worse out of the estimate (docs/tracking.md,
+    "The depth check"). :attr:`steps` counts the steps kept: ``full``, ``half``, ``none``."""
 
     def __init__(self, model_dir, mesh_path, width_m: float, iterations: int = 3, device: str = "cpu", name: str | None = None,
-                 pose_samples: int = 1, sample_mm: float = 3.0, sample_deg: float = 3.0):
+                 pose_samples: int = 1, sample_mm: float = 3.0, sample_deg: float = 3.0,
+                 depth_check_mm: float | None = None):
         from ..networks import for_inference  # torch: imported by the deep tracker only
         from ..training import load_model
 
@@ -99,11 +131,31 @@ class DeepTracker(Tracker):
         self.name = name or f"deep:{model_dir}"
         self.crops = ModelCrops(mesh_key(mesh_path), mesh_path, width_m, self.meta["margin"], self.meta["crop_px"],
                                  pair_mesh=True)
+        self.check_m = None if depth_check_mm is None else mm_to_m(depth_check_mm)
+        self.steps = {"full": 0, "half": 0, "none": 0}
 
     def metadata(self) -> dict:
         return {**super().metadata(), "model": self.meta["network"], "objects": self.meta["objects"],
                 "dt_m": self.meta["dt_m"], "dr_deg": self.meta["dr_deg"], "iterations": self.iterations,
-                "pose_samples": len(self.offsets)}
+                "pose_samples": len(self.offsets),
+                "depth_check_mm": None if self.check_m is None else float(m_to_mm(self.check_m))}
+
+    def stats(self) -> dict:
+        return dict(self.steps) if self.check_m is not None else {}
+
+    STEPS = ("full", "half", "none")
+
+    def checked_step(self, frame: Frame, pose, new):
+        """The depth check (class docstring): of ``new`` (the full step), the half step and
+        ``pose``, the pose whose render fits the frame's depth best."""
+        cand = np.stack([new, mean_pose(np.stack([pose, new])), pose])
+        win = self.crops.window(pose, frame.intrinsics)
+        crop = frame.intrinsics.cropped(*win, self.crops.S)
+        _, dep, msk = self.crops.r.render_tiles(self.crops.key, cand, [crop] * 3, rgb=False)
+        _, d_obs = self.crops.observed(frame, win)
+        k = int(np.argmin(truncated_depth_residual(d_obs, dep, msk, self.check_m)))  # the first of ties
+        self.steps[self.STEPS[k]] += 1
+        return cand[k]
 
     def reset(self, frame, pose):
         self.pose = np.array(pose, dtype=np.float64)
@@ -137,7 +189,8 @@ class DeepTracker(Tracker):
             with torch.inference_mode():
                 y = self.net(xa, xb).cpu().numpy()
             dt, rv = decode_labels(y, self.meta["dt_m"], np.deg2rad(self.meta["dr_deg"]))
-            pose = mean_pose(apply_pose_change(starts, dt, rv))
+            new = mean_pose(apply_pose_change(starts, dt, rv))
+            pose = new if self.check_m is None else self.checked_step(frame, pose, new)
         self.pose = pose
         return pose.copy()
 

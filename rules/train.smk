@@ -65,6 +65,7 @@ rule closed_loop:
         max_iterations=config["evaluate"]["max_iterations"],
         pairs=config["evaluate"]["closed_loop_pairs"],
         pose_samples=config["evaluate"]["pose_samples"],
+        depth_check=config["evaluate"]["depth_check"],
     log:
         "logs/train/closed_loop/{model}/{object}.log",
     benchmark:

@@ -4,7 +4,8 @@ measured in the same run on one packaged sequence (frames preloaded, so store re
 counted; every render, crop and network iteration is).
 
 - static, ICP (point-to-plane), Tan et al. 2015 (forest training reported apart);
-- the deep tracker with each trained default model given (``--models``);
+- the deep tracker with each trained default model given (``--models``), also with ``--pose-samples``
+  and, where config.yaml enables it, with the depth check (``evaluate.depth_check``);
 - the naive deep tracker: the same model, but each iteration renders the whole colour frame and
   crops it afterwards (how the release's training code makes a crop) instead of rendering the
   crop window directly;
@@ -138,6 +139,11 @@ def main():
                 offsets = {k: ps[c] for k, c in (("sample_mm", "mm"), ("sample_deg", "deg")) if c in ps}
                 sampled = DeepTracker(d, mesh, width, iterations=a.iterations, pose_samples=a.pose_samples, **offsets)
                 R[f"deep:{m}, {a.pose_samples} pose samples"] = timed(sampled, frames, gt, valid)
+                dc = yaml.safe_load(Path("config.yaml").read_text()).get("evaluate", {}).get("depth_check", {})
+                if dc.get("enabled"):  # and with config.yaml's depth check (evaluate.depth_check)
+                    checked = DeepTracker(d, mesh, width, iterations=a.iterations, pose_samples=a.pose_samples,
+                                          depth_check_mm=dc.get("truncation_mm", 20.0), **offsets)
+                    R[f"deep:{m}, {a.pose_samples} pose samples, depth check"] = timed(checked, frames, gt, valid)
             if m == a.models[0]:
                 out["deep_ms_per_iteration"] = deep_breakdown(deep, frames, gt)
                 R[f"naive deep:{m}"] = timed(naive_deep(d, mesh, width, a.iterations), frames, gt, valid)

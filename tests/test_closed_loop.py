@@ -37,6 +37,27 @@ def test_training_data_split_is_the_validation_mask(tmp_path, data_dir):
     assert np.array_equal(data.val[1], validation_mask(40, 9, 1, 0.25)) and data.n_val == 20
 
 
+def test_the_closed_loops_depth_check_keeps_the_pose_that_fits(data_dir):
+    """Known answers: B's depth rendered at the true pose; of a wrong pose and the true one, the
+    check keeps the true one whichever is the step, and the half step where it is the true one."""
+    from sixdof.closed_loop import checked_steps
+    from sixdof.geometry import apply_pose_change, make_pose
+    from sixdof.synth import SYNTH_CAMERA, crop_windows, pair_mesh_renderer
+
+    mesh = data_dir / "objects/lego/model.ply"
+    r, key = pair_mesh_renderer(mesh, 32)
+    true = make_pose(np.eye(3), [0.01, -0.02, 0.8])
+    crops = crop_windows(true[None], 0.12, 0.1, SYNTH_CAMERA, 32)
+    _, dep, msk = r.render_tiles(key, true[None], crops, rgb=False)
+    assert msk.sum() > 100
+    off = apply_pose_change(true, [0.012, 0.0, -0.01], [0.0, 0.15, 0.0])
+    back = apply_pose_change(true, [-0.012, 0.0, 0.01], [0.0, -0.15, 0.0])  # true is half way to it from off
+    got = checked_steps(r, key, np.stack([true, off, off]), np.stack([off, true, back]), crops * 3,
+                        np.repeat(dep, 3, 0), 0.02)
+    assert np.allclose(got[0], true) and np.allclose(got[1], true)
+    assert np.allclose(got[2][:3, 3], true[:3, 3], atol=1e-4)  # the half step from off towards back
+
+
 def test_pairs_seen_in_training_follow_the_recipe():
     """Pairs of a store are seen when a training store had the same object, seed and spec, except
     its validation split and anything past its size."""
@@ -116,6 +137,10 @@ def test_the_closed_loop_on_held_out_pairs(tmp_path, data_dir):
     spread = run_closed_loop(tmp_path / "m", tmp_path / "a.zarr", mesh, 0.12, 2, n_pairs=100,
                              pose_samples={"count": 4, "mm": 5.0, "deg": 5.0})
     assert spread["curve"][0] == res["curve"][0] and spread["curve"][1]["median_mm"] != res["curve"][1]["median_mm"]
+    checked = run_closed_loop(tmp_path / "m", tmp_path / "a.zarr", mesh, 0.12, 2, n_pairs=100,
+                              depth_check={"enabled": True, "truncation_mm": 20.0})
+    assert checked["depth_check_mm"] == 20.0 and res["depth_check_mm"] is None
+    assert checked["curve"][0] == res["curve"][0] and checked["iterations"] in (1, 2)
     assert run_closed_loop(tmp_path / "m", tmp_path / "b.zarr", mesh, 0.12, 1, n_pairs=100)["pairs"] == 32
     synthesize(tmp_path / "c.zarr", "lego", mesh, 0.12, 8, PairSpec(crop_px=32, dt_m=0.03), seed=0, processes=1,
                chunk_pairs=8)

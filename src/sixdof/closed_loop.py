@@ -15,8 +15,12 @@ object, on pairs the model never trained on:
   renders the object at the estimate in the pair's crop window, compares it with the pair's
   observation B (its depth re-referenced to the estimate's depth, as the tracker does), and
   applies the predicted change; with the tracker's pose samples (``evaluate.pose_samples``) it
-  does so from each of the K poses about the estimate and takes the mean of the K results. The window stays the one of pose A, where the tracker would move
-  it with the estimate (a few pixels);
+  does so from each of the K poses about the estimate and takes the mean of the K results; with the
+  tracker's depth check (``evaluate.depth_check``) it keeps, of the estimate, the half step and
+  the full step, the one whose render fits B's depth best
+  (:func:`sixdof.trackers.render_compare.truncated_depth_residual`; B's depth back in metres where
+  it was not clipped, a clipped or missing pixel counting the truncation as in the tracker). The
+  window stays the one of pose A, where the tracker would move it with the estimate (a few pixels);
 - the score of ``k`` iterations: the median over pairs of
   :math:`e_t(k) / \\Delta t + e_R(k) / \\Delta r` (translation error over Dt, geodesic rotation
   error over Dr: the network's own label scales, so that neither unit dominates);
@@ -95,14 +99,30 @@ def choose_iterations(scores) -> int:
     return int(np.argmin(np.asarray(scores))) + 1
 
 
+def checked_steps(r, key: str, prev, new, crops, depth_b_m, truncation_m: float) -> np.ndarray:
+    """The tracker's depth check (:meth:`sixdof.trackers.render_compare.DeepTracker.checked_step`)
+    on n pairs at once: per pair, of ``new`` (n, 4, 4), the mean pose of ``prev`` and ``new`` and
+    ``prev``, the pose whose depth render in the pair's crop fits ``depth_b_m`` (n, S, S), metres, 0
+    missing) best; a tie goes to the larger step."""
+    from .trackers.render_compare import truncated_depth_residual
+
+    n = len(new)
+    cand = np.stack([new, np.stack([mean_pose(np.stack([a, b])) for a, b in zip(prev, new)]), prev], axis=1)
+    _, dep, msk = r.render_tiles(key, cand.reshape(-1, 4, 4), [c for c in crops for _ in range(3)], rgb=False)
+    dep, msk = dep.reshape(n, 3, *dep.shape[1:]), msk.reshape(n, 3, *msk.shape[1:])
+    k = [int(np.argmin(truncated_depth_residual(depth_b_m[i], dep[i], msk[i], truncation_m))) for i in range(n)]
+    return cand[np.arange(n), k]
+
+
 def run_closed_loop(model_dir, store, mesh_path, width_m: float, max_iterations: int = 3, n_pairs: int = 256,
-                    device: str = "cpu", pose_samples: dict | None = None) -> dict:
+                    device: str = "cpu", pose_samples: dict | None = None, depth_check: dict | None = None) -> dict:
     """The closed loop (module docstring) of the model in ``model_dir`` on held-out pairs of
     ``store`` (object mesh ``mesh_path``, width ``width_m``). ``pose_samples``
     (``{"count", "mm", "deg"}``, ``evaluate.pose_samples``): each iteration starts from the
     tracker's K poses about the estimate and takes the mean of their K results, as
     :class:`sixdof.trackers.render_compare.DeepTracker` does; None or a count of 1 is the single
-    prediction. Returns the curve: per ``k`` in ``0..max_iterations`` the median translation (mm)
+    prediction. ``depth_check`` (``{"enabled", "truncation_mm"}``, ``evaluate.depth_check``): each
+    iteration's step is checked as the tracker checks it (:func:`checked_steps`). Returns the curve: per ``k`` in ``0..max_iterations`` the median translation (mm)
     and rotation (degrees) errors and the score, and the chosen ``iterations``."""
     import torch
 
@@ -142,6 +162,9 @@ def run_closed_loop(model_dir, store, mesh_path, width_m: float, max_iterations:
     # pair i's K starts are rows i*K .. i*K + K - 1, all in pair i's window and against its B
     crops_k = [c for c in crops for _ in range(K)]
     a_z, rgb_bk, dep_bk = np.repeat(T_a[:, 2, 3], K), np.repeat(rgb_b, K, 0), np.repeat(dep_b, K, 0)
+    check_m = mm_to_m(depth_check["truncation_mm"]) if depth_check and depth_check.get("enabled") else None
+    # B's depth in metres for the check: relative to pose A's depth, clipped at FAR_M (then unknown)
+    dep_b_m = np.where(np.abs(dep_b) < FAR_M, dep_b + T_a[:, 2, 3, None, None], 0.0) if check_m else None
     est = T_a.copy()
     err_t, err_r = [translation_error_m(est, T_b)], [rotation_error_deg(est, T_b)]
     for _ in range(int(max_iterations)):
@@ -157,25 +180,26 @@ def run_closed_loop(model_dir, store, mesh_path, width_m: float, max_iterations:
             y = net(xa, xb).cpu().numpy()
         d_t, rv = decode_labels(y, dt_m, np.deg2rad(dr_deg))
         moved = apply_pose_change(starts, d_t, rv).reshape(n, K, 4, 4)
-        est = moved[:, 0] if K == 1 else np.stack([mean_pose(m) for m in moved])
+        new = moved[:, 0] if K == 1 else np.stack([mean_pose(m) for m in moved])
+        est = new if check_m is None else checked_steps(r, key, est, new, crops, dep_b_m, check_m)
         err_t.append(translation_error_m(est, T_b))
         err_r.append(rotation_error_deg(est, T_b))
     scores = iteration_scores(err_t, err_r, dt_m, dr_deg)
     return {"model": str(model_dir), "store": str(store), "object": attrs["object"], "pairs": int(len(idx)),
-            "pose_samples": K,
+            "pose_samples": K, "depth_check_mm": None if check_m is None else float(m_to_mm(check_m)),
             "iterations": choose_iterations(scores[1:]),
             "curve": [{"k": k, "median_mm": float(np.median(m_to_mm(err_t[k]))), "median_deg": float(np.median(err_r[k])),
                        "score": float(scores[k])} for k in range(len(scores))]}
 
 
 def run_closed_loop_job(model_dir, store, mesh_path, info_json, out_json, max_iterations: int, n_pairs: int,
-                        log=None, pose_samples: dict | None = None) -> dict:
+                        log=None, pose_samples: dict | None = None, depth_check: dict | None = None) -> dict:
     """The ``closed_loop`` job: :func:`run_closed_loop` on one object, written atomically to ``out_json``."""
     import torch
 
     torch.set_num_threads(1)
     res = run_closed_loop(model_dir, store, mesh_path, read_json(info_json)["width_m"], max_iterations, n_pairs,
-                          pose_samples=pose_samples)
+                          pose_samples=pose_samples, depth_check=depth_check)
     atomic.write_text(out_json, json.dumps(res, indent=2) + "\n")
     if log is not None:
         for c in res["curve"]:

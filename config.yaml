@@ -54,10 +54,10 @@ models:
   # Table 2 on one object, Dt and Dr one at a time (the paper: 11 objects, Dt 10-50 mm, Dr 15-35 degrees)
   sweep: {objects: [dragon], dt_mm: [10, 30], dr_deg: [15, 25]}
 evaluate:
-  # every deep tracker averages its estimate over 4 poses about it (5 mm, 5 deg; the authors: 1):
-  # on dragon this cut Ours specific's stability jitter from 1.7-2.6 to 0.8-1.4 mm per frame
-  # (3 mm / 3 deg: 1.0-1.6; 8 poses cost more than the 25 fps budget at 3 iterations)
-  pose_samples: {count: 4, mm: 5.0, deg: 5.0}
   # every deep tracker keeps, of its estimate, the half step and the network's step, the pose whose
   # render fits the observed depth best (the authors: every step; docs/tracking.md "The depth check")
   depth_check: {enabled: true, truncation_mm: 20}
+  # one prediction per iteration, as the authors: with the depth check, averaging 4 poses about the
+  # estimate (count 4, 5 mm, 5 deg: the jitter fix before it) cost 2.5x the time per frame for no
+  # gain in jitter (docs/tracking.md "Pose samples")
+  pose_samples: {count: 1}

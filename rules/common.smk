@@ -6,8 +6,8 @@ from snakemake.utils import validate
 from sixdof.formats import SCHEMA_DIR
 from sixdof.objects import read_objects_sheet, select_objects
 from sixdof.hashing import config_hash, derive_seed
-from sixdof.plan import (DATASET_PATTERN, HAND_BANK, MODEL_PATTERN, dataset_name, dataset_spec, datasets_of, forest_dir,
-                         forest_settings, model_dir, model_plan, parse_dataset_name, release_sequences,
+from sixdof.plan import (DATASET_PATTERN, HAND_BANK, MODEL_PATTERN, dataset_name, dataset_spec, datasets_of,
+                         depth_check_settings, forest_dir, forest_settings, model_dir, model_plan, parse_dataset_name, release_sequences,
                          session_names, tracker_plan, tracker_settings, trained_models)
 
 

@@ -90,7 +90,7 @@ def main() -> None:
     ps = ev["pose_samples"] if a.pose_samples is None else \
         {"count": int(a.pose_samples[0]), "mm": a.pose_samples[1], "deg": a.pose_samples[2]}
     dc = ev["depth_check"] if a.depth_check is None else {"enabled": a.depth_check > 0, "truncation_mm": a.depth_check or 20.0}
-    settings = {**tracker_settings({"kind": "deep"}, ev), "iterations": a.iterations, "device": "cpu", "pose_samples": ps,
+    settings = {**tracker_settings({"kind": "deep", "table": "table3"}, ev), "iterations": a.iterations, "device": "cpu", "pose_samples": ps,
                 "depth_check": dc}
     sheet = read_objects_sheet(run / cfg["objects_sheet"])
     scores = []

@@ -114,15 +114,22 @@ def test_a_tracker_depends_only_on_its_own_settings():
 
     cfg = {**EVAL, "reset_every": 15, "iterations": 3, "device": "auto", "icp": {"enabled": True, "n_iter": 10},
            "tan2015": {"enabled": True, "n_trees": 40}, "pose_samples": {"count": 1, "mm": 3.0, "deg": 3.0},
-           "depth_check": {"enabled": False, "truncation_mm": 20.0}}
+           "depth_check": {"enabled": False, "truncation_mm": 20.0, "table2": False}}
     other = {**cfg, "external": {"theirs": "/x"}, "tan2015": {"enabled": True, "n_trees": 80}, "iterations": 2}
     icp = {"kind": "icp"}
     assert tracker_settings(icp, cfg) == tracker_settings(icp, other)
-    assert tracker_settings({"kind": "deep"}, cfg) != tracker_settings({"kind": "deep"}, other)
+    assert tracker_settings({"kind": "deep", "table": "table3"}, cfg) != tracker_settings({"kind": "deep", "table": "table3"}, other)
     assert tracker_settings({"kind": "static"}, cfg) == {"reset_every": 15, "failure": EVAL["failure"]}
     sampled = {**cfg, "pose_samples": {"count": 4, "mm": 3.0, "deg": 3.0}}
-    assert tracker_settings({"kind": "deep"}, cfg) != tracker_settings({"kind": "deep"}, sampled)
+    assert tracker_settings({"kind": "deep", "table": "table3"}, cfg) != tracker_settings({"kind": "deep", "table": "table3"}, sampled)
     assert tracker_settings(icp, cfg) == tracker_settings(icp, sampled)
-    checked = {**cfg, "depth_check": {"enabled": True, "truncation_mm": 20.0}}
-    assert tracker_settings({"kind": "deep"}, cfg) != tracker_settings({"kind": "deep"}, checked)
+    checked = {**cfg, "depth_check": {"enabled": True, "truncation_mm": 20.0, "table2": False}}
+    deep3, deep2 = {"kind": "deep", "table": "table3"}, {"kind": "deep", "table": "table2"}
+    assert tracker_settings(deep3, cfg) != tracker_settings(deep3, checked)
     assert tracker_settings(icp, cfg) == tracker_settings(icp, checked)
+    # the Table 2 sweep runs the network's own loop unless depth_check.table2
+    assert tracker_settings(deep3, checked)["depth_check"]["enabled"]
+    assert not tracker_settings(deep2, checked)["depth_check"]["enabled"]
+    assert tracker_settings(deep2, checked) == tracker_settings(deep2, cfg)
+    both = {**cfg, "depth_check": {"enabled": True, "truncation_mm": 20.0, "table2": True}}
+    assert tracker_settings(deep2, both)["depth_check"] == {"enabled": True, "truncation_mm": 20.0}

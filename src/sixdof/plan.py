@@ -268,6 +268,16 @@ def forest_settings(eval_cfg: dict) -> dict:
     return {k: v for k, v in eval_cfg["tan2015"].items() if k not in ("enabled", "iterations")}
 
 
+def depth_check_settings(eval_cfg: dict, table2: bool) -> dict:
+    """The depth check (``evaluate.depth_check``) a deep tracker runs, and its closed loop:
+    ``{"enabled", "truncation_mm"}``, off for a Table 2 tracker (``table2``) unless
+    ``depth_check.table2``: Table 2 studies the network's training parameters (Dt, Dr), which a
+    check that refuses most of the network's steps would hide (docs/tracking.md, "The depth
+    check")."""
+    dc = eval_cfg["depth_check"]
+    return {"enabled": bool(dc["enabled"] and (dc["table2"] or not table2)), "truncation_mm": dc["truncation_mm"]}
+
+
 def tracker_settings(entry: dict, eval_cfg: dict) -> dict:
     """The part of the ``evaluate`` config one tracker's jobs depend on (their Snakemake params:
     adding a tracker or changing another's settings must not rerun this one): the protocol
@@ -276,7 +286,7 @@ def tracker_settings(entry: dict, eval_cfg: dict) -> dict:
     out = {"reset_every": eval_cfg["reset_every"], "failure": dict(eval_cfg["failure"])}
     if entry["kind"] == "deep":
         out.update(iterations=eval_cfg["iterations"], device=eval_cfg["device"], pose_samples=dict(eval_cfg["pose_samples"]),
-                   depth_check=dict(eval_cfg["depth_check"]))
+                   depth_check=depth_check_settings(eval_cfg, entry["table"] == "table2"))
     elif entry["kind"] == "icp":
         out["icp"] = dict(eval_cfg["icp"])
     elif entry["kind"] == "tan2015":  # the forest's own settings are its model's (rule train_forest)

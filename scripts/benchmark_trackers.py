@@ -134,15 +134,20 @@ def main():
         if d.is_dir():
             deep = DeepTracker(d, mesh, width, iterations=a.iterations)
             R[f"deep:{m}"] = timed(deep, frames, gt, valid)
+            ev = yaml.safe_load(Path("config.yaml").read_text()).get("evaluate", {})
+            dc = ev.get("depth_check", {})
+            check = {"depth_check_mm": dc.get("truncation_mm", 20.0)} if dc.get("enabled") else None
+            if check:  # with config.yaml's depth check (evaluate.depth_check)
+                R[f"deep:{m}, depth check"] = timed(DeepTracker(d, mesh, width, iterations=a.iterations, **check),
+                                                    frames, gt, valid)
             if a.pose_samples > 1:  # at the offsets of config.yaml's evaluate.pose_samples
-                ps = yaml.safe_load(Path("config.yaml").read_text()).get("evaluate", {}).get("pose_samples", {})
+                ps = ev.get("pose_samples", {})
                 offsets = {k: ps[c] for k, c in (("sample_mm", "mm"), ("sample_deg", "deg")) if c in ps}
                 sampled = DeepTracker(d, mesh, width, iterations=a.iterations, pose_samples=a.pose_samples, **offsets)
                 R[f"deep:{m}, {a.pose_samples} pose samples"] = timed(sampled, frames, gt, valid)
-                dc = yaml.safe_load(Path("config.yaml").read_text()).get("evaluate", {}).get("depth_check", {})
-                if dc.get("enabled"):  # and with config.yaml's depth check (evaluate.depth_check)
+                if check:
                     checked = DeepTracker(d, mesh, width, iterations=a.iterations, pose_samples=a.pose_samples,
-                                          depth_check_mm=dc.get("truncation_mm", 20.0), **offsets)
+                                          **offsets, **check)
                     R[f"deep:{m}, {a.pose_samples} pose samples, depth check"] = timed(checked, frames, gt, valid)
             if m == a.models[0]:
                 out["deep_ms_per_iteration"] = deep_breakdown(deep, frames, gt)

@@ -396,7 +396,8 @@ properties:
           observed depth best (mean depth residual over the render's pixels, truncated at
           truncation_mm; sixdof.trackers.render_compare.DeepTracker, docs/tracking.md "The depth
           check"). Off by default, the authors' loop (config/paper.yaml); the same for every deep
-          tracker (Ours and Garon and Lalonde 2017), so that the tables compare networks.
+          tracker of Table 3 (Ours and Garon and Lalonde 2017), so that the table compares
+          networks; the Table 2 sweep runs without it unless table2.
         properties:
           enabled: {type: boolean, default: false}
           truncation_mm: {type: number, exclusiveMinimum: 0, default: 20, description: "Truncation of the per-pixel depth residual, mm: a pixel off by more, with no observed depth or behind an occluder counts this much."}

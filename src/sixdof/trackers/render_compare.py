@@ -140,10 +140,11 @@ class DeepTracker(Tracker):
                 "pose_samples": len(self.offsets),
                 "depth_check_mm": None if self.check_m is None else float(m_to_mm(self.check_m))}
 
-    def stats(self) -> dict:
-        return dict(self.steps) if self.check_m is not None else {}
-
     STEPS = ("full", "half", "none")
+
+    def stats(self) -> dict:
+        """The depth check's kept steps so far (:attr:`steps`); none without the check."""
+        return dict(self.steps) if self.check_m is not None else {}
 
     def checked_step(self, frame: Frame, pose, new):
         """The depth check (class docstring): of ``new`` (the full step), the half step and

@@ -58,6 +58,6 @@ evaluate:
   # render fits the observed depth best (the authors: every step; docs/tracking.md "The depth check")
   depth_check: {enabled: true, truncation_mm: 20}
   # one prediction per iteration, as the authors: with the depth check, averaging 4 poses about the
-  # estimate (count 4, 5 mm, 5 deg: the jitter fix before it) cost 2.5x the time per frame for no
-  # gain in jitter (docs/tracking.md "Pose samples")
+  # estimate (count 4, 5 mm, 5 deg: the jitter fix before it) bought no jitter and ran under 25 fps
+  # even alone on an idle core (42.0 against 33.7 ms a frame; docs/tracking.md "The depth check")
   pose_samples: {count: 1}

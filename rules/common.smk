@@ -197,6 +197,12 @@ def looped_store(wildcards):
     return f"results/synth/{dataset_name(wildcards.object, d['sampler'], d['dt_mm'], d['dr_deg'])}.zarr"
 
 
+def looped_depth_check(wildcards):
+    """The depth check of a model's closed loop: its tracker's (a Table 2 model's is off unless
+    evaluate.depth_check.table2)."""
+    return depth_check_settings(config["evaluate"], MODEL_PLAN[wildcards.model]["role"] == "sweep")
+
+
 def looped_model(wildcards):
     if wildcards.model not in MODEL_PLAN:
         raise ValueError(f"model {wildcards.model!r} is not in this run's plan {sorted(MODEL_PLAN)}")

@@ -65,7 +65,7 @@ rule closed_loop:
         max_iterations=config["evaluate"]["max_iterations"],
         pairs=config["evaluate"]["closed_loop_pairs"],
         pose_samples=config["evaluate"]["pose_samples"],
-        depth_check=lambda wc: depth_check_settings(config["evaluate"], MODEL_PLAN[wc.model]["role"] == "sweep"),
+        depth_check=looped_depth_check,
     log:
         "logs/train/closed_loop/{model}/{object}.log",
     benchmark:

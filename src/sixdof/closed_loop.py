@@ -104,13 +104,13 @@ def checked_steps(r, key: str, prev, new, crops, depth_b_m, truncation_m: float)
     on n pairs at once: per pair, of ``new`` (n, 4, 4), the mean pose of ``prev`` and ``new`` and
     ``prev``, the pose whose depth render in the pair's crop fits ``depth_b_m`` (n, S, S), metres, 0
     missing) best; a tie goes to the larger step."""
-    from .trackers.render_compare import truncated_depth_residual
+    from .trackers.render_compare import best_step, step_candidates
 
-    n = len(new)
-    cand = np.stack([new, np.stack([mean_pose(np.stack([a, b])) for a, b in zip(prev, new)]), prev], axis=1)
-    _, dep, msk = r.render_tiles(key, cand.reshape(-1, 4, 4), [c for c in crops for _ in range(3)], rgb=False)
-    dep, msk = dep.reshape(n, 3, *dep.shape[1:]), msk.reshape(n, 3, *msk.shape[1:])
-    k = [int(np.argmin(truncated_depth_residual(depth_b_m[i], dep[i], msk[i], truncation_m))) for i in range(n)]
+    cand = np.stack([step_candidates(a, b) for a, b in zip(prev, new)])  # (n, 3, 4, 4)
+    n, c = cand.shape[:2]
+    _, dep, msk = r.render_tiles(key, cand.reshape(-1, 4, 4), [w for w in crops for _ in range(c)], rgb=False)
+    dep, msk = dep.reshape(n, c, *dep.shape[1:]), msk.reshape(n, c, *msk.shape[1:])
+    k = [best_step(depth_b_m[i], dep[i], msk[i], truncation_m) for i in range(n)]
     return cand[np.arange(n), k]
 
 

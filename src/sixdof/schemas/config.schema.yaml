@@ -401,7 +401,7 @@ properties:
         properties:
           enabled: {type: boolean, default: false}
           truncation_mm: {type: number, exclusiveMinimum: 0, default: 20, description: "Truncation of the per-pixel depth residual, mm: a pixel off by more, with no observed depth or behind an occluder counts this much."}
-          table2: {type: boolean, default: false, description: "Also check the steps of the Table 2 trackers (the Dt / Dr sweep) and their closed loops. Off: Table 2 studies the network's training parameters, and with the check every sweep model's stability jitter was 0.00 and its occlusion errors Static's, so that neither of the paper's two findings on Dt and Dr could be measured (the default run of 1e44cba)."}
+          table2: {type: boolean, default: false, description: "Also check the steps of the Table 2 trackers (the Dt / Dr sweep) and their closed loops. Off: Table 2 studies the network's training parameters, and with the check every sweep model's stability jitter was 0.00 and its occlusion rotation errors at 45-60 % about Static's (8.2-9.9 against 8.7 degrees), so that neither of the paper's two findings on Dt and Dr could be measured (the default run of 1e44cba)."}
       reset_every: {type: integer, minimum: 1, default: 15, description: Frames between resets to the ground truth (occlusion and interaction).}
       failure:
         type: object

@@ -97,6 +97,22 @@ def truncated_depth_residual(observed_m, rendered_m, mask, truncation_m: float, 
     return np.where(n >= int(min_pixels), total / np.maximum(n, 1), np.inf)
 
 
+STEPS = ("full", "half", "none")  # the depth check's candidates, in the order of step_candidates
+
+
+def step_candidates(pose, new) -> np.ndarray:
+    """The depth check's candidates for one step from ``pose`` to ``new`` (4, 4): ``(3, 4, 4)``,
+    the full step ``new``, the half step (:func:`sixdof.geometry.mean_pose` of the two) and
+    ``pose``, in the order of :data:`STEPS`."""
+    return np.stack([new, mean_pose(np.stack([pose, new])), pose])
+
+
+def best_step(observed_m, rendered_m, mask, truncation_m: float) -> int:
+    """The index (into :data:`STEPS`) of the candidate whose render fits best
+    (:func:`truncated_depth_residual`); a tie goes to the first, the larger step."""
+    return int(np.argmin(truncated_depth_residual(observed_m, rendered_m, mask, truncation_m)))
+
+
 class DeepTracker(Tracker):
     """Garon et al. 2018's tracker with a trained model (:func:`sixdof.training.load_model`): per
     frame, ``iterations`` times: render at the current estimate, crop the observation with the
@@ -132,15 +148,13 @@ class DeepTracker(Tracker):
         self.crops = ModelCrops(mesh_key(mesh_path), mesh_path, width_m, self.meta["margin"], self.meta["crop_px"],
                                  pair_mesh=True)
         self.check_m = None if depth_check_mm is None else mm_to_m(depth_check_mm)
-        self.steps = {"full": 0, "half": 0, "none": 0}
+        self.steps = dict.fromkeys(STEPS, 0)
 
     def metadata(self) -> dict:
         return {**super().metadata(), "model": self.meta["network"], "objects": self.meta["objects"],
                 "dt_m": self.meta["dt_m"], "dr_deg": self.meta["dr_deg"], "iterations": self.iterations,
                 "pose_samples": len(self.offsets),
                 "depth_check_mm": None if self.check_m is None else float(m_to_mm(self.check_m))}
-
-    STEPS = ("full", "half", "none")
 
     def stats(self) -> dict:
         """The depth check's kept steps so far (:attr:`steps`); none without the check."""
@@ -149,13 +163,13 @@ class DeepTracker(Tracker):
     def checked_step(self, frame: Frame, pose, new):
         """The depth check (class docstring): of ``new`` (the full step), the half step and
         ``pose``, the pose whose render fits the frame's depth best."""
-        cand = np.stack([new, mean_pose(np.stack([pose, new])), pose])
+        cand = step_candidates(pose, new)
         win = self.crops.window(pose, frame.intrinsics)
         crop = frame.intrinsics.cropped(*win, self.crops.S)
-        _, dep, msk = self.crops.r.render_tiles(self.crops.key, cand, [crop] * 3, rgb=False)
+        _, dep, msk = self.crops.r.render_tiles(self.crops.key, cand, [crop] * len(cand), rgb=False)
         _, d_obs = self.crops.observed(frame, win)
-        k = int(np.argmin(truncated_depth_residual(d_obs, dep, msk, self.check_m)))  # the first of ties
-        self.steps[self.STEPS[k]] += 1
+        k = best_step(d_obs, dep, msk, self.check_m)
+        self.steps[STEPS[k]] += 1
         return cand[k]
 
     def reset(self, frame, pose):

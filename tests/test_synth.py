@@ -321,21 +321,22 @@ def test_backgrounds_from_a_folder_of_rgbd_frames(tmp_path, rng):
         Backgrounds.load(tmp_path / "junk.npz")
 
 
-_NO_MSAA_TILES = r"""
+_TILES = r"""
+import sys
 import numpy as np, trimesh
 from sixdof.render import get_renderer
 from sixdof.geometry import make_pose
 from sixdof.synth import SYNTH_CAMERA, crop_windows
 from scipy.spatial.transform import Rotation
 
-r = get_renderer(msaa=False, raster_threads=0)
+r = get_renderer(msaa=sys.argv[1] == "msaa", raster_threads=0)
 m = trimesh.creation.box((0.08, 0.05, 0.03))
 r.add_mesh("box", m)
 rng = np.random.default_rng(3)
 T = np.stack([make_pose(Rotation.random(random_state=i).as_matrix(),
                         [rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(0.4, 1.0)]) for i in range(9)])
 crops = crop_windows(T, 0.1, 0.1, SYNTH_CAMERA, 32)
-alb, dep, msk = r.render_tiles("box", T, crops)                 # one flat pass: colour and depth
+alb, dep, msk = r.render_tiles("box", T, crops)                 # without MSAA one flat pass
 none, dep_only, msk_only = r.render_tiles("box", T, crops, rgb=False)
 assert none is None and np.array_equal(dep_only, dep) and np.array_equal(msk_only, msk)
 for i in range(9):
@@ -348,15 +349,17 @@ print("ok")
 """
 
 
-def test_tiles_without_msaa_render_one_pass_that_matches_the_depth_pass():
-    """The trackers' and pair generator's renderer (no MSAA): colour and depth from one flat pass,
-    depth-only renders, and a lone tile drawn without its guard band, all against
-    :meth:`Renderer.render`'s segmentation-pass depth and mask. In a subprocess: one renderer
-    per process, and this session's has MSAA."""
+@pytest.mark.parametrize("msaa", ["msaa", "no_msaa"])
+def test_tiles_with_and_without_colour_match_the_depth_pass(msaa):
+    """Tiles with colour, depth-only tiles and a lone tile drawn without its guard band give the
+    depth and mask of :meth:`Renderer.render`'s segmentation pass, on the trackers' and pair
+    generator's renderer (no MSAA: one flat pass) and on one with MSAA (the frames' renderer; a
+    multisampled depth-only pass would read back one sample off the pixel's centre). In a
+    subprocess: one renderer per process."""
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-c", _NO_MSAA_TILES], capture_output=True, text=True, timeout=300)
+    out = subprocess.run([sys.executable, "-c", _TILES, msaa], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0 and out.stdout.strip().endswith("ok"), out.stderr[-2000:]
 
 

@@ -342,14 +342,17 @@ class Renderer:
                 prim._poses = data
         try:
             # One mesh, so the mask is where depth was drawn. Without multisampling one flat pass
-            # gives colour and exact depth; with it, the depth comes from the (single-sample)
-            # segmentation pass, as in :meth:`render`.
+            # gives colour and exact depth, and a depth-only pass the same depth; with it, the
+            # depth comes from the (single-sample) segmentation pass, as in :meth:`render`, with
+            # or without colour: a multisampled depth-only pass reads back one sample, off the
+            # pixel's centre, so its silhouette edges differ from the colour render's.
             color = None
-            if not rgb:
-                z = r.render(self.scene, flags=pr.RenderFlags.DEPTH_ONLY)
-            elif self.msaa:
+            if self.msaa:
                 _, z = r.render(self.scene, flags=pr.RenderFlags.SEG, seg_node_map={inst["node"]: (1, 1, 1)})
-                color, _ = r.render(self.scene, flags=pr.RenderFlags.FLAT)
+                if rgb:
+                    color, _ = r.render(self.scene, flags=pr.RenderFlags.FLAT)
+            elif not rgb:
+                z = r.render(self.scene, flags=pr.RenderFlags.DEPTH_ONLY)
             else:
                 color, z = r.render(self.scene, flags=pr.RenderFlags.FLAT)
             z = np.ascontiguousarray(z[:intr.height, :intr.width], dtype=np.float32)

@@ -194,6 +194,48 @@ def test_deep_tracker_sees_what_training_pairs_show(data_dir, tmp_path):
         got = checked.track(fr[k])
         assert np.isfinite(got).all() and cost(got, fr[k]) <= before + 1e-9
     assert sum(checked.stats().values()) == 6 and set(checked.stats()) == {"full", "half", "none"}
+    # one prediction: the shortcuts (the render at P reused, the loop stopped once no step is kept)
+    # give the poses and counts of the plain loop, where every iteration renders all three
+    # candidates. The trained model, then a network that always predicts a multiple of the
+    # change from the start to the truth: 1x (the full step fits), 2x (the half step), 0.5x.
+    import torch
+
+    from sixdof.geometry import pose_change_between
+    from sixdof.synth import decode_labels, encode_labels
+    from sixdof.trackers.render_compare import STEPS, best_step, step_candidates
+
+    class Constant(torch.nn.Module):
+        def __init__(self, y):
+            super().__init__()
+            self.y = torch.as_tensor(y)
+
+        def forward(self, xa, xb):
+            return self.y.expand(len(xa), 6)
+
+    fast = DeepTracker(tmp_path / "m", mesh, 0.12, iterations=3, depth_check_mm=20.0)
+    dt_m, dr_rad = fast.meta["dt_m"], np.deg2rad(fast.meta["dr_deg"])
+    plain_counts = dict.fromkeys(STEPS, 0)
+    for k, f in [(1, None), (2, None), (3, None), (1, 1.0), (2, 2.0), (3, 0.5)]:
+        if f is not None:
+            d_t, r_v = pose_change_between(start, gt[k])
+            fast.net = Constant(encode_labels(f * d_t, f * r_v, dt_m, dr_rad))
+        fast.reset(fr[k], start)
+        got = fast.track(fr[k])
+        P = start
+        for _ in range(3):
+            xa, xb = fast.tensors(*fast.inputs(fr[k], P[None]))
+            with torch.inference_mode():
+                y = fast.net(xa, xb).numpy()
+            dt, rv = decode_labels(y, dt_m, dr_rad)
+            cand = step_candidates(P, apply_pose_change(P[None], dt, rv)[0])
+            win = fast.crops.window(P, fr[k].intrinsics)
+            crop = fr[k].intrinsics.cropped(*win, fast.crops.S)
+            _, dep, msk = fast.crops.r.render_tiles(fast.crops.key, cand, [crop] * 3, rgb=False)
+            i = best_step(fast.crops.observed(fr[k], win)[1], dep, msk, 0.02)
+            plain_counts[STEPS[i]] += 1
+            P = cand[i]
+        assert np.allclose(got, P, atol=1e-6)
+    assert fast.stats() == plain_counts and min(plain_counts.values()) > 0, plain_counts
     assert checked.metadata()["depth_check_mm"] == 20.0 and sampled.metadata()["depth_check_mm"] is None
     assert sampled.stats() == {}
     off = pose_sample_offsets(5, 0.003, 0.05)

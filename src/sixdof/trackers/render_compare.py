@@ -132,7 +132,13 @@ class DeepTracker(Tracker):
     (:func:`truncated_depth_residual`, all three rendered in the window of :math:`P`), a tie going
     to the larger step. The authors' tracker applies every step (``None``); the check keeps a
     step that makes the render fit the observed depth worse out of the estimate (docs/tracking.md,
-    "The depth check"). :attr:`steps` counts the steps kept: ``full``, ``half``, ``none``."""
+    "The depth check"). :attr:`steps` counts the steps kept: ``full``, ``half``, ``none``.
+
+    Two savings leave the result unchanged. An iteration's inputs depend only on the frame and the
+    estimate, so once the check keeps no step the frame's remaining iterations would repeat it:
+    the loop stops there and counts them as ``none``. With one prediction (``pose_samples`` 1)
+    the network's render at :math:`P` is the check's candidate :math:`P`, in the same window, so
+    the check renders only the other two."""
 
     def __init__(self, model_dir, mesh_path, width_m: float, iterations: int = 3, device: str = "cpu", name: str | None = None,
                  pose_samples: int = 1, sample_mm: float = 3.0, sample_deg: float = 3.0,
@@ -160,29 +166,45 @@ class DeepTracker(Tracker):
         """The depth check's kept steps so far (:attr:`steps`); none without the check."""
         return dict(self.steps) if self.check_m is not None else {}
 
-    def checked_step(self, frame: Frame, pose, new):
-        """The depth check (class docstring): of ``new`` (the full step), the half step and
-        ``pose``, the pose whose render fits the frame's depth best."""
+    def checked_step(self, frame: Frame, pose, new, seen=None):
+        """The depth check (class docstring): ``(k, pose)``, the index into :data:`STEPS` of the
+        candidate, of ``new`` (the full step), the half step and ``pose``, whose render fits the
+        frame's depth best, and that candidate. ``seen``: ``(window, depth m, mask, observed depth m)`` of the render at ``pose``
+        already made (:meth:`render_inputs`), whose candidate ``pose`` is then not rendered again."""
         cand = step_candidates(pose, new)
-        win = self.crops.window(pose, frame.intrinsics)
+        if seen is None:
+            win = self.crops.window(pose, frame.intrinsics)
+            _, d_obs = self.crops.observed(frame, win)
+            todo = cand
+        else:
+            win, d_at, m_at, d_obs = seen
+            todo = cand[:-1]
         crop = frame.intrinsics.cropped(*win, self.crops.S)
-        _, dep, msk = self.crops.r.render_tiles(self.crops.key, cand, [crop] * len(cand), rgb=False)
-        _, d_obs = self.crops.observed(frame, win)
+        _, dep, msk = self.crops.r.render_tiles(self.crops.key, todo, [crop] * len(todo), rgb=False)
+        if seen is not None:
+            dep, msk = np.concatenate([dep, d_at[None]]), np.concatenate([msk, m_at[None]])
         k = best_step(d_obs, dep, msk, self.check_m)
         self.steps[STEPS[k]] += 1
-        return cand[k]
+        return k, cand[k]
 
     def reset(self, frame, pose):
         self.pose = np.array(pose, dtype=np.float64)
 
-    def inputs(self, frame: Frame, poses):
-        """The network inputs at each of ``poses`` (K, 4, 4): ``(rgb_a, depth_a, rgb_b, depth_b)``,
-        batches of K, as in a pair."""
-        wins, crops, alb, dep, _ = self.crops.render_many(poses, frame.intrinsics)
+    def render_inputs(self, frame: Frame, poses):
+        """:meth:`inputs`, and what they were made from: ``(inputs, windows, depth m (K, S, S),
+        mask (K, S, S), observed depths m)`` of the renders at ``poses``."""
+        wins, crops, alb, dep, msk = self.crops.render_many(poses, frame.intrinsics)
         obs = [self.crops.observed(frame, w) for w in wins]
         z = poses[:, 2, 3][:, None, None]
         rgb_a, d_a = rendered_image(alb, dep, crops, z, self.crops.srgb)
-        return rgb_a, d_a, np.stack([o[0] for o in obs]), relative_depth(np.stack([o[1] for o in obs]), z)
+        d_obs = [o[1] for o in obs]
+        net_in = (rgb_a, d_a, np.stack([o[0] for o in obs]), relative_depth(np.stack(d_obs), z))
+        return net_in, wins, dep, msk, d_obs
+
+    def inputs(self, frame: Frame, poses):
+        """The network inputs at each of ``poses`` (K, 4, 4): ``(rgb_a, depth_a, rgb_b, depth_b)``,
+        batches of K, as in a pair."""
+        return self.render_inputs(frame, poses)[0]
 
     def tensors(self, a, da, b, db):
         """The network's two normalised inputs ``(x_pred, x_obs)`` for a batch of :meth:`inputs`."""
@@ -195,17 +217,25 @@ class DeepTracker(Tracker):
         import torch
 
         pose = self.pose
-        for _ in range(self.iterations):
+        centred = not self.offsets.any()  # one prediction, from the estimate itself
+        for i in range(self.iterations):
             if not self.crops.observable(pose):
                 break
-            starts = apply_pose_change(np.repeat(pose[None], len(self.offsets), 0), self.offsets[:, :3],
-                                       self.offsets[:, 3:])
-            xa, xb = self.tensors(*self.inputs(frame, starts))
+            starts = pose[None] if centred else apply_pose_change(np.repeat(pose[None], len(self.offsets), 0),
+                                                                  self.offsets[:, :3], self.offsets[:, 3:])
+            net_in, wins, dep, msk, d_obs = self.render_inputs(frame, starts)
+            xa, xb = self.tensors(*net_in)
             with torch.inference_mode():
                 y = self.net(xa, xb).cpu().numpy()
             dt, rv = decode_labels(y, self.meta["dt_m"], np.deg2rad(self.meta["dr_deg"]))
             new = mean_pose(apply_pose_change(starts, dt, rv))
-            pose = new if self.check_m is None else self.checked_step(frame, pose, new)
+            if self.check_m is None:
+                pose = new
+                continue
+            k, pose = self.checked_step(frame, pose, new, (wins[0], dep[0], msk[0], d_obs[0]) if centred else None)
+            if STEPS[k] == "none":  # the remaining iterations would see the same inputs again
+                self.steps["none"] += self.iterations - 1 - i
+                break
         self.pose = pose
         return pose.copy()
 

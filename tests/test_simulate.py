@@ -5,6 +5,7 @@ import shutil
 
 import numpy as np
 import pytest
+import trimesh
 
 from conftest import simulator_config
 from sixdof import geometry as g
@@ -299,3 +300,28 @@ def test_hand_motions_reach_their_peak_speeds(motion, data_dir):
     assert abs(v.max() - prof["v_mps"]) < 0.02 * prof["v_mps"]
     assert abs(w.max() - prof["w_dps"]) < 0.02 * prof["w_dps"]
     assert np.abs(np.diff(v)).max() / (t[1] - t[0]) < 40.0     # under 4 g: a hand, smooth
+
+
+def test_the_object_sits_off_the_turntables_axis(data_dir):
+    """A hand-placed object's origin is off the turntable's axis, so it moves on a circle of that
+    radius as the turntable turns (checked on the posed object, apart from the offset's code);
+    an object too wide for the offset is moved in until it clears the rim."""
+    mesh = meshes.load_mesh(data_dir / "objects/lego/model.ply")
+    spec = plan.parse_session("lego-occlusion_h_30")
+    rig = simulate.make_rig(3, (320, 180))
+    body = simulate.make_object_body("lego", mesh, 3)
+    m = simulate.SessionMotion(spec, rig, body, np.random.default_rng(4),
+                               {"occlusion": 2.0, "turntable_deg_s": 40.0, "turntable_offset_mm": [20.0, 40.0]})
+    t = np.linspace(0, 9.0, 901)  # a full turn at 40 deg/s
+    P = m.poses(t)
+    axis_xy = P["turntable"][0, :2, 3]
+    r = np.linalg.norm(P["obj"][:, :2, 3] - axis_xy, axis=1)
+    assert 0.02 <= r.min() and r.max() <= 0.04 and np.ptp(r) < 1e-9   # a circle about the axis
+    assert np.ptp(P["obj"][:, 0, 3]) > 2 * r[0] * 0.99                  # which it goes round
+    rng = np.random.default_rng(0)
+    big = trimesh.creation.cylinder(radius=0.185, height=0.05, sections=64)  # 5 mm from the limit
+    o = simulate.turntable_offset(big, np.eye(3), rng, (0.03, 0.04))
+    assert np.linalg.norm(big.vertices[:, :2] + o, axis=1).max() <= 0.19 + 1e-12
+    assert 0 < np.linalg.norm(o) <= 0.005
+    with pytest.raises(ValueError, match="turntable_offset_mm"):
+        simulate.turntable_offset(mesh, np.eye(3), rng, (0.04, 0.02))

@@ -101,10 +101,13 @@ def table(seed: int = 11) -> list:
     return [top, trimesh.util.concatenate(parts[1:])]
 
 
+TURNTABLE_RADIUS_M = 0.2
+
+
 def turntable() -> trimesh.Trimesh:
-    """A 20 cm radius, 3 cm high turntable; frame: origin at the centre of its top, z up. Radial
-    stripes make its rotation visible."""
-    disc = trimesh.creation.cylinder(radius=0.2, height=0.03, sections=48)
+    """A 20 cm radius (``TURNTABLE_RADIUS_M``), 3 cm high turntable; frame: origin at the centre
+    of its top, z up. Radial stripes make its rotation visible."""
+    disc = trimesh.creation.cylinder(radius=TURNTABLE_RADIUS_M, height=0.03, sections=48)
     disc.apply_translation([0, 0, -0.015])
     ang = np.arctan2(disc.vertices[:, 1], disc.vertices[:, 0])
     stripe = (np.floor(ang / (np.pi / 6)) % 2).astype(bool)

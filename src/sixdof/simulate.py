@@ -227,6 +227,28 @@ def _resting_pose(mesh, rng, xy, z_base):
     return make_pose(R, [xy[0], xy[1], z_base - low])
 
 
+def turntable_offset(mesh, R_rest, rng, range_m, radius_m: float = scene.TURNTABLE_RADIUS_M,
+                     rim_m: float = 0.01) -> np.ndarray:
+    r"""Where a hand puts an object "in the middle" of the turntable: the (x, y) offset (m) of the
+    object's origin from the turntable's axis, in the turntable's frame. Its direction is uniform
+    and its length :math:`r` uniform in ``range_m`` ``(lo, hi)``, then shortened where needed so
+    that the object, rotated by ``R_rest``, stays ``rim_m`` inside the turntable's rim:
+    :math:`\max_v \|v_{xy} + o\| \le` ``radius_m`` - ``rim_m`` over its vertices :math:`v`.
+    An object off the axis moves on a circle as the turntable turns, by
+    :math:`2 r \sin(\omega t / 2)` after :math:`t` seconds at :math:`\omega` rad/s, which a
+    tracker that does not move cannot follow."""
+    lo, hi = (float(x) for x in range_m)
+    if not 0.0 <= lo <= hi:
+        raise ValueError(f"simulate.turntable_offset_mm: need 0 <= low <= high, got {range_m} (m)")
+    a = rng.uniform(0.0, 2.0 * np.pi)
+    u = np.array([np.cos(a), np.sin(a)])
+    v = (np.asarray(mesh.vertices, np.float64) @ np.asarray(R_rest, np.float64).T)[:, :2]
+    r = rng.uniform(lo, hi)
+    while r > 0 and np.linalg.norm(v + r * u, axis=1).max() > radius_m - rim_m:
+        r *= 0.9 if r > 1e-4 else 0.0
+    return r * u
+
+
 class SessionMotion:
     """Poses of every body of a session as functions of physical time (relative to its start).
 
@@ -360,7 +382,8 @@ class SessionMotion:
             top = np.array([0.0, 0.1, scene.TABLE_TOP_Z_M + 0.03])
             self.static["turntable"] = make_pose(t_m=top)
             self.T_rest = _resting_pose(mesh, rng, (0.0, 0.0), 0.0)
-            self.T_rest[:3, 3] -= [self.T_rest[0, 3], self.T_rest[1, 3], 0.0]
+            self.T_rest[:2, 3] = turntable_offset(mesh, self.T_rest[:3, :3], rng,
+                                                  mm_to_m(np.asarray(d.get("turntable_offset_mm", (20.0, 40.0)))))
             self.omega = np.deg2rad(d.get("turntable_deg_s", 40.0)) * rng.choice([-1, 1])
             self.yaw0 = rng.uniform(0, 2 * np.pi)
             centre = top + [0, 0, float((mesh.vertices @ self.T_rest[:3, :3].T)[:, 2].max() / 2)]
@@ -783,6 +806,7 @@ def simulate_session(name: str, raw_dir, truth_dir, contact_sheet, seed: int, cf
     durations = dict(cfg["durations_s"])
     durations["depth_target_distances_m"] = cfg["depth_target_distances_m"]
     durations["turntable_deg_s"] = cfg.get("turntable_deg_s", 40.0)
+    durations["turntable_offset_mm"] = cfg.get("turntable_offset_mm", [20.0, 40.0])
     with_clutter = spec["kind"] in ("sequence", "background")
     motion = SessionMotion(spec, rig, body, rng, durations, others if with_clutter else None,
                            int(cfg.get("clutter_objects", 4)))

@@ -85,6 +85,17 @@ properties:
       markers_per_object: {type: integer, minimum: 3, default: 7}
       marker_diameter_mm: {type: number, exclusiveMinimum: 0, default: 3}
       turntable_deg_s: {type: number, default: 40, description: Turntable speed in the occlusion scenario.}
+      turntable_offset_mm:
+        type: array
+        items: {type: number, minimum: 0}
+        minItems: 2
+        maxItems: 2
+        default: [20, 40]
+        description: >-
+          Range (low, high) of the distance (mm) between the object's origin and the turntable's
+          axis in the occlusion scenario: a hand does not put an object exactly on the axis, so it
+          moves on a circle as the turntable turns (sixdof.simulate.turntable_offset). Its
+          direction is random; it is shortened where the object would overhang the rim.
       clutter:
         type: array
         items: {type: string, pattern: "^[a-z][a-z0-9_]{0,63}$"}

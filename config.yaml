@@ -61,3 +61,7 @@ evaluate:
   # estimate (count 4, 5 mm, 5 deg: the jitter fix before it) bought no jitter and ran under 25 fps
   # even alone on an idle core (42.0 against 33.7 ms a frame; docs/tracking.md "The depth check")
   pose_samples: {count: 1}
+  # the closed loop chooses 1..5 iterations per model (every Table 3 model chose the largest, 3,
+  # when 3 was the cap); a frame stops iterating once the depth check keeps no step, so the
+  # extra iterations cost time only while the estimate still moves
+  max_iterations: 5

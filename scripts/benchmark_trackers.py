@@ -5,7 +5,9 @@ counted; every render, crop and network iteration is).
 
 - static, ICP (point-to-plane), Tan et al. 2015 (forest training reported apart);
 - the deep tracker with each trained default model given (``--models``), also with ``--pose-samples``
-  and, where config.yaml enables it, with the depth check (``evaluate.depth_check``);
+  and, where config.yaml enables it, with the depth check (``evaluate.depth_check``), against the
+  plain check in the same run (every iteration renders its three candidates, none stops a frame
+  early), on the sequence and on a still one (``--still-sequence``), with the poses they agree on;
 - the naive deep tracker: the same model, but each iteration renders the whole colour frame and
   crops it afterwards (how the release's training code makes a crop) instead of rendering the
   crop window directly;
@@ -27,12 +29,15 @@ import numpy as np
 import yaml
 
 
-def timed(tracker, frames, gt, valid, protocol="reset"):
+def timed(tracker, frames, gt, valid, protocol="reset", poses=False):
     from sixdof.protocols import run_protocol
 
     res = run_protocol(tracker, frames, gt, valid, protocol)
     t = res["time_s"][~res["reset"] & np.isfinite(res["pose"][:, 0, 0])]
-    return {"frames": int(len(t)), "median_ms": 1000 * float(np.median(t)), "fps": float(1.0 / np.median(t))}
+    out = {"frames": int(len(t)), "median_ms": 1000 * float(np.median(t)), "fps": float(1.0 / np.median(t))}
+    if tracker.stats():
+        out["steps"] = tracker.stats()
+    return (out, res["pose"]) if poses else out
 
 
 def deep_breakdown(tracker, frames, gt):
@@ -78,6 +83,38 @@ def naive_deep(model_dir, mesh, width_m, iterations):
     return NaiveDeep(model_dir, mesh, width_m, iterations=iterations, name="naive")
 
 
+def plain_checked_deep(model_dir, mesh, width_m, iterations, check_mm):
+    """The deep tracker with the depth check done plainly: every iteration renders the three
+    candidates in one call, and a frame runs all its iterations even once no step is kept."""
+    import torch
+
+    from sixdof.geometry import apply_pose_change
+    from sixdof.synth import decode_labels
+    from sixdof.trackers.render_compare import STEPS, DeepTracker, best_step, step_candidates
+
+    class PlainChecked(DeepTracker):
+        def track(self, frame):
+            pose, c = self.pose, self.crops
+            for _ in range(self.iterations):
+                if not c.observable(pose):
+                    break
+                xa, xb = self.tensors(*self.inputs(frame, pose[None]))
+                with torch.inference_mode():
+                    y = self.net(xa, xb).cpu().numpy()
+                dt, rv = decode_labels(y, self.meta["dt_m"], np.deg2rad(self.meta["dr_deg"]))
+                cand = step_candidates(pose, apply_pose_change(pose[None], dt, rv)[0])
+                win = c.window(pose, frame.intrinsics)
+                crop = frame.intrinsics.cropped(*win, c.S)
+                _, dep, msk = c.r.render_tiles(c.key, cand, [crop] * 3, rgb=False)
+                k = best_step(c.observed(frame, win)[1], dep, msk, self.check_m)
+                self.steps[STEPS[k]] += 1
+                pose = cand[k]
+            self.pose = pose
+            return pose.copy()
+
+    return PlainChecked(model_dir, mesh, width_m, iterations=iterations, depth_check_mm=check_mm, name="plain check")
+
+
 def paper_size_model(out_dir, crop_px=150):
     import torch
 
@@ -96,6 +133,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--object", default="dragon")
     ap.add_argument("--sequence", default="interaction_translation")
+    ap.add_argument("--still-sequence", default="stability_near_1",
+                    help="a sequence of a still object, where the depth check's early stop counts most")
     ap.add_argument("--models", nargs="*", default=["specific_dragon", "garon2017_dragon"])
     ap.add_argument("--iterations", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
@@ -118,6 +157,8 @@ def main():
     info = json.loads(Path(f"results/objects/{a.object}/model_info.json").read_text())
     mesh, width = info["mesh"], info["width_m"]
     gt, valid = seq.poses, seq.valid
+    sq = open_sequence(f"results/sequences/{a.object}/{a.still_sequence}.zarr")
+    still = (list(sequence_frames(sq)), sq.poses, sq.valid, "no_reset")
     out = {"sequence": f"{a.object}/{a.sequence}", "threads": a.threads, "iterations": a.iterations, "trackers": {}}
     R = out["trackers"]
     R["static"] = timed(StaticTracker(), frames, gt, valid)
@@ -137,9 +178,16 @@ def main():
             ev = yaml.safe_load(Path("config.yaml").read_text()).get("evaluate", {})
             dc = ev.get("depth_check", {})
             check = {"depth_check_mm": dc.get("truncation_mm", 20.0)} if dc.get("enabled") else None
-            if check:  # with config.yaml's depth check (evaluate.depth_check)
-                R[f"deep:{m}, depth check"] = timed(DeepTracker(d, mesh, width, iterations=a.iterations, **check),
-                                                    frames, gt, valid)
+            if check:  # with config.yaml's depth check (evaluate.depth_check), and done plainly
+                for name, (fr, g, v, proto) in {a.sequence: (frames, gt, valid, "reset"),
+                                                 a.still_sequence: still}.items():
+                    R[f"deep:{m}, depth check, {name}"], p1 = timed(
+                        DeepTracker(d, mesh, width, iterations=a.iterations, **check), fr, g, v, proto, poses=True)
+                    R[f"deep:{m}, plain depth check, {name}"], p2 = timed(
+                        plain_checked_deep(d, mesh, width, a.iterations, check["depth_check_mm"]), fr, g, v, proto,
+                        poses=True)
+                    R[f"deep:{m}, depth check, {name}"]["max_pose_difference_from_plain"] = float(
+                        np.nanmax(np.abs(p1 - p2)))
             if a.pose_samples > 1:  # at the offsets of config.yaml's evaluate.pose_samples
                 ps = ev.get("pose_samples", {})
                 offsets = {k: ps[c] for k, c in (("sample_mm", "mm"), ("sample_deg", "deg")) if c in ps}

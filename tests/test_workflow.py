@@ -146,11 +146,17 @@ def test_tiny_training_jobs(tiny_run):
     assert not (workdir / "resources/checkpoints/multi").exists()    # removed once the model is saved
     assert (workdir / "benchmarks/train/multi.tsv").is_file() and (workdir / "benchmarks/synth/lego-paper-dt30-dr20.tsv").is_file()
     # each deep tracker runs the iterations its model's closed loop on held-out pairs chose
+    import yaml
+
     from sixdof.predictions import read_predictions
 
+    ev = {}
+    for f in ("config.yaml", "config/tiny.yaml"):  # the run's evaluate section: config.yaml, then tiny
+        ev.update(yaml.safe_load((workdir / f).read_text()).get("evaluate", {}))
+    k_max = ev.get("max_iterations", 3)
     for tracker, model in (("specific", "specific_lego"), ("generic", "generic"), ("sweep_dt10_dr15", "sweep_dt10_dr15_lego")):
         loop = json.loads((workdir / f"results/closed_loop/{model}/lego.json").read_text())
-        assert [c["k"] for c in loop["curve"]] == [0, 1, 2, 3] and loop["pairs"] > 0
+        assert [c["k"] for c in loop["curve"]] == list(range(k_max + 1)) and loop["pairs"] > 0
         assert loop["iterations"] == 1 + int(np.argmin([c["score"] for c in loop["curve"][1:]]))
         _, meta = read_predictions(workdir / f"results/predictions/{tracker}/lego/occlusion_0.parquet")
         assert meta["iterations"] == loop["iterations"]

@@ -169,8 +169,9 @@ class DeepTracker(Tracker):
     def checked_step(self, frame: Frame, pose, new, seen=None):
         """The depth check (class docstring): ``(k, pose)``, the index into :data:`STEPS` of the
         candidate, of ``new`` (the full step), the half step and ``pose``, whose render fits the
-        frame's depth best, and that candidate. ``seen``: ``(window, depth m, mask, observed depth m)`` of the render at ``pose``
-        already made (:meth:`render_inputs`), whose candidate ``pose`` is then not rendered again."""
+        frame's depth best, and that candidate. ``seen``: ``(window, depth m, mask, observed
+        depth m)`` of the render at ``pose`` already made (:meth:`render_inputs`), whose candidate
+        ``pose`` is then not rendered again."""
         cand = step_candidates(pose, new)
         if seen is None:
             win = self.crops.window(pose, frame.intrinsics)

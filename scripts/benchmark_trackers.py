@@ -70,15 +70,17 @@ def naive_deep(model_dir, mesh, width_m, iterations):
     from sixdof.trackers.render_compare import DeepTracker
 
     class NaiveDeep(DeepTracker):
-        def inputs(self, frame, poses):
+        def render_inputs(self, frame, poses):
             (pose,) = poses  # one pose: the naive tracker samples none
             c = self.crops
             win = c.window(pose, frame.intrinsics)
             full = c.r.render([(c.key, pose)], frame.intrinsics, light=Light(**DEFAULT_LIGHT))  # lit, as make_pairs_naive
             rgb_b, d_b = c.observed(frame, win)
             z = pose[2, 3]
-            return (crop_image(full.rgb, win, c.S)[None], relative_depth(crop_image(full.depth, win, c.S), z)[None],
-                    rgb_b[None], relative_depth(d_b, z)[None])
+            dep = crop_image(full.depth, win, c.S)
+            net_in = (crop_image(full.rgb, win, c.S)[None], relative_depth(dep, z)[None], rgb_b[None],
+                      relative_depth(d_b, z)[None])
+            return net_in, [win], dep[None], (dep > 0)[None], [d_b]
 
     return NaiveDeep(model_dir, mesh, width_m, iterations=iterations, name="naive")
 
@@ -86,29 +88,15 @@ def naive_deep(model_dir, mesh, width_m, iterations):
 def plain_checked_deep(model_dir, mesh, width_m, iterations, check_mm):
     """The deep tracker with the depth check done plainly: every iteration renders the three
     candidates in one call, and a frame runs all its iterations even once no step is kept."""
-    import torch
-
-    from sixdof.geometry import apply_pose_change
-    from sixdof.synth import decode_labels
-    from sixdof.trackers.render_compare import STEPS, DeepTracker, best_step, step_candidates
+    from sixdof.trackers.render_compare import DeepTracker
 
     class PlainChecked(DeepTracker):
         def track(self, frame):
-            pose, c = self.pose, self.crops
+            pose = self.pose
             for _ in range(self.iterations):
-                if not c.observable(pose):
+                if not self.crops.observable(pose):
                     break
-                xa, xb = self.tensors(*self.inputs(frame, pose[None]))
-                with torch.inference_mode():
-                    y = self.net(xa, xb).cpu().numpy()
-                dt, rv = decode_labels(y, self.meta["dt_m"], np.deg2rad(self.meta["dr_deg"]))
-                cand = step_candidates(pose, apply_pose_change(pose[None], dt, rv)[0])
-                win = c.window(pose, frame.intrinsics)
-                crop = frame.intrinsics.cropped(*win, c.S)
-                _, dep, msk = c.r.render_tiles(c.key, cand, [crop] * 3, rgb=False)
-                k = best_step(c.observed(frame, win)[1], dep, msk, self.check_m)
-                self.steps[STEPS[k]] += 1
-                pose = cand[k]
+                _, pose = self.checked_step(frame, pose, self.predict(frame, pose)[0])  # nothing reused
             self.pose = pose
             return pose.copy()
 

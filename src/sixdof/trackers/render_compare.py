@@ -214,26 +214,32 @@ class DeepTracker(Tracker):
 
         return channels_last(*input_tensors(a, da, b, db, self.meta["mean"], self.meta["std"], self.device))
 
-    def track(self, frame):
+    def predict(self, frame: Frame, pose):
+        """One iteration's network step from ``pose``: ``(new, seen)``, the mean of the predicted
+        poses from the K starts about ``pose`` (:attr:`offsets`), and, with one prediction, what
+        :meth:`checked_step` can reuse of the render at ``pose`` (else None)."""
         import torch
 
-        pose = self.pose
         centred = not self.offsets.any()  # one prediction, from the estimate itself
+        starts = pose[None] if centred else apply_pose_change(np.repeat(pose[None], len(self.offsets), 0),
+                                                              self.offsets[:, :3], self.offsets[:, 3:])
+        net_in, wins, dep, msk, d_obs = self.render_inputs(frame, starts)
+        xa, xb = self.tensors(*net_in)
+        with torch.inference_mode():
+            y = self.net(xa, xb).cpu().numpy()
+        dt, rv = decode_labels(y, self.meta["dt_m"], np.deg2rad(self.meta["dr_deg"]))
+        return mean_pose(apply_pose_change(starts, dt, rv)), ((wins[0], dep[0], msk[0], d_obs[0]) if centred else None)
+
+    def track(self, frame):
+        pose = self.pose
         for i in range(self.iterations):
             if not self.crops.observable(pose):
                 break
-            starts = pose[None] if centred else apply_pose_change(np.repeat(pose[None], len(self.offsets), 0),
-                                                                  self.offsets[:, :3], self.offsets[:, 3:])
-            net_in, wins, dep, msk, d_obs = self.render_inputs(frame, starts)
-            xa, xb = self.tensors(*net_in)
-            with torch.inference_mode():
-                y = self.net(xa, xb).cpu().numpy()
-            dt, rv = decode_labels(y, self.meta["dt_m"], np.deg2rad(self.meta["dr_deg"]))
-            new = mean_pose(apply_pose_change(starts, dt, rv))
+            new, seen = self.predict(frame, pose)
             if self.check_m is None:
                 pose = new
                 continue
-            k, pose = self.checked_step(frame, pose, new, (wins[0], dep[0], msk[0], d_obs[0]) if centred else None)
+            k, pose = self.checked_step(frame, pose, new, seen)
             if STEPS[k] == "none":  # the remaining iterations would see the same inputs again
                 self.steps["none"] += self.iterations - 1 - i
                 break

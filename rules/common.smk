@@ -7,7 +7,7 @@ from sixdof.formats import SCHEMA_DIR
 from sixdof.objects import read_objects_sheet, select_objects
 from sixdof.hashing import config_hash, derive_seed
 from sixdof.plan import (DATASET_PATTERN, HAND_BANK, MODEL_PATTERN, dataset_name, dataset_spec, datasets_of,
-                         depth_check_settings, forest_dir, forest_settings, model_dir, model_plan, parse_dataset_name, release_sequences,
+                         depth_check_settings, forest_dataset, forest_dir, forest_settings, model_dir, model_plan, parse_dataset_name, release_sequences,
                          session_names, tracker_plan, tracker_settings, trained_models)
 
 
@@ -100,6 +100,8 @@ MODEL_PLAN = model_plan(config["models"], config["synth"], config["train"], BENC
 # are in its plan entry, so switching train.init retrains only the models it concerns
 TRAIN_SETTINGS = {k: v for k, v in config["train"].items() if k not in ("init", "pretrained", "finetune_lr", "finetune_occluder")}
 DATASETS = datasets_of(MODEL_PLAN)
+# the Tan et al. 2015 forests' pair stores (with the defaults, the Garon and Lalonde 2017 models')
+FOREST_DATASETS = [forest_dataset(o, config["evaluate"]) for o in BENCHMARK_OBJECTS] if config["evaluate"]["tan2015"]["enabled"] else []
 # the pair store of each benchmark object at the default setting, compared with its captures
 GAP_DATASETS = [dataset_name(o, config["synth"]["sampler"], config["synth"]["dt_mm"], config["synth"]["dr_deg"])
                 for o in BENCHMARK_OBJECTS]

@@ -101,5 +101,5 @@ rule domain_gap:
 
 rule synth:
     input:
-        expand("results/synth/{dataset}.zarr", dataset=DATASETS),
+        expand("results/synth/{dataset}.zarr", dataset=sorted(set(DATASETS) | set(FOREST_DATASETS))),
         "results/reports/pairs_vs_captures.md",

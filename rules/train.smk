@@ -82,11 +82,11 @@ rule closed_loop:
 
 
 rule train_forest:
-    """The Tan et al. 2015 tracker's forest of one object: fitted on rendered perturbations, saved
-    as plain arrays (sixdof.trackers.tan2015); the tracking jobs load it."""
+    """The Tan et al. 2015 tracker's forest of one object: fitted on its synthetic pair store
+    (sampler, Dt and Dr of evaluate.tan2015), saved as plain arrays (sixdof.trackers.tan2015);
+    the tracking jobs load it."""
     input:
-        mesh=object_mesh,
-        info="results/objects/{object}/model_info.json",
+        pairs=lambda wc: f"results/synth/{forest_dataset(wc.object, config['evaluate'])}.zarr",
     output:
         directory("results/forests/tan2015_{object}"),
     params:

@@ -260,14 +260,31 @@ def test_truncated_depth_residual_known_answer():
     assert np.isinf(truncated_depth_residual(obs, ren, mask, 0.02, min_pixels=3)[0])
 
 
-def test_random_forest_tracker_follows_a_rendered_object(data_dir, tmp_path):
+CLEAN = {"background": 0.0, "hand": 0.0, "hsv": 0.0, "rgb_noise": 0.0, "depth_noise_mm": 0.0, "blur": 0.0, "kinect_depth": 0.0,
+         "dropout": 0.0, "holes": 0.0, "near_background": 0.0}
+
+
+@pytest.fixture(scope="module")
+def dog_pairs(data_dir, tmp_path_factory):
+    """A pair store of dog at the Tan et al. forest's default sampling (uniform, 20 mm, 10 deg),
+    without the capture augmentations: the tests' frames are clean renders of the object alone."""
+    from sixdof.synth import PairSpec, synthesize
+
+    out = tmp_path_factory.mktemp("pairs") / "dog-uniform2017-dt20-dr10.zarr"
+    synthesize(out, "dog", data_dir / "objects/dog/model.ply", 0.187, 1536,
+               PairSpec(crop_px=48, dt_m=0.02, dr_deg=10.0, sampler="uniform2017", augment=CLEAN), seed=0, processes=2)
+    return out
+
+
+def test_random_forest_tracker_follows_a_rendered_object(data_dir, tmp_path, dog_pairs):
     from sixdof.trackers.tan2015 import RandomForestTracker, train_forest
 
     mesh = data_dir / "objects/dog/model.ply"
     gt = slow_motion(12)
     fr = rendered_frames(mesh, gt, CAM)
-    meta = train_forest(tmp_path / "forest", mesh, 0.187, n_train=1500, n_trees=20, threads=2)
-    assert meta["trees"] == 20 and meta["train_mse"] < 0.2
+    meta = train_forest(tmp_path / "forest", dog_pairs, n_train=5000, n_trees=20, threads=2)
+    assert meta["trees"] == 20 and meta["n_train"] == 1536 and meta["crop_px"] == 48 and meta["train_mse"] < 0.2
+    assert meta["dt_m"] == 0.02 and meta["dr_deg"] == 10.0 and meta["sampler"] == "uniform2017"
     tracker = RandomForestTracker(tmp_path / "forest", mesh, 0.187)
     out = run_protocol(tracker, fr, gt, np.ones(12, bool), "no_reset")
     _, mm, deg = tracking_errors(out["pose"], gt, np.ones(12, bool), out["reset"])
@@ -317,16 +334,20 @@ def test_saved_forest_predicts_as_scikit_learn_and_loads_without_pickle(tmp_path
     d = tmp_path / "forest"
     d.mkdir()
     np.savez(d / "forest.npz", **arrays)
-    (d / "model.json").write_text('{"format": "sixdof-forest", "features": 30}')
+    (d / "model.json").write_text('{"format": "sixdof-forest", "format_version": 2, "features": 30}')
     back, _ = load_forest(d)
     assert np.allclose(predict_forest(back, Xt), f.predict(Xt), atol=1e-12)
+    (d / "model.json").write_text('{"format": "sixdof-forest", "format_version": 1, "features": 30}')
+    with pytest.raises(ValueError, match="model.json: forest format version 1, expected 2"):
+        load_forest(d)  # a forest of the old format (fitted on renders of the object alone)
+    (d / "model.json").write_text('{"format": "sixdof-forest", "format_version": 2, "features": 30}')
     with open(d / "forest.npz", "wb") as fh:  # a pickled object array under the forest's name
         np.save(fh, np.array([{"a": 1}], dtype=object), allow_pickle=True)
     with pytest.raises(ValueError, match="forest.npz: not a readable forest"):
         load_forest(d)
 
 
-def test_a_tracker_lost_behind_the_camera_keeps_its_estimate(data_dir, tmp_path):
+def test_a_tracker_lost_behind_the_camera_keeps_its_estimate(data_dir, tmp_path, dog_pairs):
     """An estimate that ran off behind the camera cannot be rendered or cropped: the tracker keeps
     it (and the protocol's failure rule resets it) instead of ending the tracking job."""
     from sixdof.trackers.render_compare import ICPTracker
@@ -336,7 +357,7 @@ def test_a_tracker_lost_behind_the_camera_keeps_its_estimate(data_dir, tmp_path)
     fr = rendered_frames(data_dir / "objects/dog/model.ply", gt, CAM)
     lost = gt[0].copy()
     lost[2, 3] = -0.27
-    train_forest(tmp_path / "f", data_dir / "objects/dog/model.ply", 0.187, n_train=64, n_trees=2)
+    train_forest(tmp_path / "f", dog_pairs, n_train=64, n_trees=2)
     for tracker in (ICPTracker(data_dir / "objects/dog/model.ply", 0.187),
                     RandomForestTracker(tmp_path / "f", data_dir / "objects/dog/model.ply", 0.187)):
         tracker.reset(fr[0], lost)

@@ -264,8 +264,17 @@ def forest_dir(model: str) -> str:
 
 def forest_settings(eval_cfg: dict) -> dict:
     """The ``evaluate.tan2015`` settings a forest's training depends on (the rest, ``enabled``
-    and ``iterations``, are the tracker's)."""
+    and ``iterations``, are the tracker's; ``sampler``, ``dt_mm`` and ``dr_deg`` choose its pair
+    store, :func:`forest_dataset`)."""
     return {k: v for k, v in eval_cfg["tan2015"].items() if k not in ("enabled", "iterations")}
+
+
+def forest_dataset(object_id: str, eval_cfg: dict) -> str:
+    """The pair store a Tan et al. 2015 forest of ``object_id`` is fitted on
+    (:func:`dataset_name` of the ``evaluate.tan2015`` sampler, Dt and Dr); with the defaults it
+    is the Garon and Lalonde 2017 models' store (uniform, 20 mm, 10 deg)."""
+    c = eval_cfg["tan2015"]
+    return dataset_name(object_id, c["sampler"], c["dt_mm"], c["dr_deg"])
 
 
 def depth_check_settings(eval_cfg: dict, table2: bool) -> dict:

@@ -442,12 +442,12 @@ properties:
         default: {}
         properties:
           enabled: {type: boolean, default: true}
-          grid: {type: integer, minimum: 2, default: 20, description: Feature points per side of the crop lattice.}
-          crop_px: {type: integer, minimum: 16, default: 48}
+          grid: {type: integer, minimum: 2, default: 20, description: "Feature points per side of the crop lattice (the crop is the pair store's, synth.crop_px)."}
           iterations: {type: integer, minimum: 1, default: 2}
-          dt_mm: {type: number, exclusiveMinimum: 0, default: 20, description: Translation scale of the training perturbations.}
-          dr_deg: {type: number, exclusiveMinimum: 0, default: 10, description: Rotation scale of the training perturbations.}
-          n_train: {type: integer, minimum: 10, default: 3000, description: Synthetic perturbations the forest is trained on, per object.}
+          sampler: {type: string, enum: [paper, release, uniform2017], default: uniform2017, description: "Pose-change sampler of the pair store the forest is fitted on (results/synth/<object>-<sampler>-dt<mm>-dr<deg>.zarr; the defaults name the Garon and Lalonde 2017 models' store)."}
+          dt_mm: {type: integer, minimum: 1, default: 20, description: Translation scale of the training perturbations (Dt of the forest's pair store).}
+          dr_deg: {type: integer, minimum: 1, default: 10, description: Rotation scale of the training perturbations (Dr of the forest's pair store).}
+          n_train: {type: integer, minimum: 10, default: 3000, description: "Pairs of its store the forest is fitted on, per object (all of them where the store holds fewer, synth.pairs_per_object)."}
           n_trees: {type: integer, minimum: 1, default: 40}
       custom:
         type: object

@@ -3,22 +3,29 @@ forest as a model of the run: trained once per object by its own rule (``train_f
 as plain arrays (no pickle) and loaded by the tracking jobs like the deep models.
 
 The tracker regresses the pose change from depth differences at points on the model's visible
-surface. Features, for a previous pose P and its crop window: on a ``grid`` x ``grid`` lattice
-of crop pixels, where the model rendered at P is visible (points of its visible surface),
-:math:`f_k = \\mathrm{clip}(D_{obs} - D_P, \\pm 5\\,\\mathrm{cm})`, the observed depth minus the
-model's; and where the render is empty, :math:`g_k = \\mathrm{clip}(D_{obs} - z_P, \\pm 5\\,
-\\mathrm{cm})`, relative to the object's depth (the object showing where the model is not).
-Missing values are ``+5 cm``. Targets: the pose change from P to the true pose (``dt / Dt``,
-``r / Dr``, :func:`sixdof.synth.encode_labels`). Training renders the object at random poses on
-the sphere (:func:`sixdof.synth.sphere_poses`), moves them back by sampled changes to get P, and
-learns to go forward again. Tracking applies ``iterations`` predictions per frame.
+surface. Features, for a previous pose P and its crop window, with depths relative to P's origin
+(:func:`sixdof.synth.relative_depth`: :math:`z - z_P`, missing pixels far): on a ``grid`` x
+``grid`` lattice of crop pixels, where the model rendered at P is visible (points of its visible
+surface), :math:`f_k = \\mathrm{clip}(D_{obs} - D_P, \\pm 5\\,\\mathrm{cm})`, the observed depth
+minus the model's; and where the render is empty, :math:`g_k = \\mathrm{clip}(D_{obs}, \\pm
+5\\,\\mathrm{cm})`, the observation relative to the object's depth (the object, or the surface it
+stands on, showing where the model is not). Missing observations are ``+5 cm``.
+
+Training data: the object's synthetic pair store (:mod:`sixdof.synth`, the deep models' data),
+whose image A is the render at P and image B the observation at the true pose, with the
+captures' backgrounds (the supporting surface near the object's depth included), Kinect holes,
+hands and noise. A forest fitted on renders of the object alone never sees a surface near the
+object's depth off its silhouette, and on the captures it then moves a still object by 8-30 mm
+on its first frame (docs/tracking.md). Targets: the stored pose change from P to the true pose,
+scaled by the store's Dt and Dr (:func:`sixdof.synth.encode_labels`). Tracking applies
+``iterations`` predictions per frame, rendering the mesh the pairs were drawn from.
 
 Saved forest (``model_dir/forest.npz``, read with ``allow_pickle=False``): every tree's nodes
 concatenated, ``left``, ``right`` (absolute node indices, -1 at a leaf), ``feature``,
 ``threshold`` and ``value`` (n_nodes, 6), with ``roots`` (the first node of each tree). The
 prediction is the mean over trees of the leaf reached by going left where
 :math:`x_{feature} \\le threshold` (scikit-learn's rule; :func:`predict_forest`).
-``model_dir/model.json`` holds the feature and label settings.
+``model_dir/model.json`` holds the feature and label settings and the pair store's provenance.
 """
 from __future__ import annotations
 
@@ -29,13 +36,14 @@ import numpy as np
 
 from .. import atomic
 from ..formats import read_json
-from ..geometry import apply_pose_change, mm_to_m, pose_change_between
-from ..synth import SYNTH_CAMERA, crop_windows, decode_labels, encode_labels, sample_pose_changes, sphere_poses
+from ..geometry import apply_pose_change
+from ..synth import FAR_M, decode_labels, encode_labels, open_pairs, relative_depth
 from .base import Tracker
 from .render_compare import ModelCrops, mesh_key
 
 CLIP_M = 0.05
 FOREST_FILE, META_FILE = "forest.npz", "model.json"
+FORMAT_VERSION = 2  # 2: trained on the pair store, depths relative to the previous pose
 
 
 def lattice(grid: int, crop_px: int) -> np.ndarray:
@@ -43,32 +51,32 @@ def lattice(grid: int, crop_px: int) -> np.ndarray:
     return np.floor((np.arange(grid) + 0.5) * crop_px / grid).astype(int)
 
 
-def features(depth_obs_m, render_depth_m, z_centre_m: float, idx) -> np.ndarray:
-    """The feature vector (module docstring) of one crop: observed and rendered depth (m)."""
-    d = depth_obs_m[np.ix_(idx, idx)]
-    r = render_depth_m[np.ix_(idx, idx)]
-    on = r > 0
-    f = np.where(on & (d > 0), np.clip(d - r, -CLIP_M, CLIP_M), CLIP_M)
-    g = np.where(~on & (d > 0), np.clip(d - z_centre_m, -CLIP_M, CLIP_M), CLIP_M)
-    return np.concatenate([f.ravel(), g.ravel()]).astype(np.float32)
+def features(rel_obs_m, rel_render_m, idx) -> np.ndarray:
+    """The feature vectors (module docstring) of crops: observed and rendered depth relative to
+    the previous pose's origin (m, missing = ``FAR_M`` or more), ``(..., S, S)`` each ->
+    ``(..., 2 * len(idx)**2)`` float32."""
+    d = np.asarray(rel_obs_m, np.float32)[..., idx[:, None], idx[None, :]]
+    r = np.asarray(rel_render_m, np.float32)[..., idx[:, None], idx[None, :]]
+    on, seen = r < FAR_M, d < FAR_M
+    f = np.where(on & seen, np.clip(d - r, -CLIP_M, CLIP_M), CLIP_M)
+    g = np.where(~on & seen, np.clip(d, -CLIP_M, CLIP_M), CLIP_M)
+    lead = d.shape[:-2]
+    return np.concatenate([f.reshape(lead + (-1,)), g.reshape(lead + (-1,))], axis=-1).astype(np.float32)
 
 
-def training_set(crops: ModelCrops, idx, n: int, dt_m: float, dr_rad: float, rng):
-    """``(X, Y)``: features and labels of ``n`` synthetic perturbations (module docstring)."""
-    T_true = sphere_poses(rng, n, (0.5, 1.3))
-    dt, rv = sample_pose_changes(rng, n, dt_m, dr_rad, "paper")
-    # the previous pose P undoes the change: R_P = exp(-[r]x) R, t_P = t - dt
-    T_prev = apply_pose_change(apply_pose_change(T_true, -dt, np.zeros_like(rv)), np.zeros_like(dt), -rv)
-    dt_true, rv_true = pose_change_between(T_prev, T_true)
-    windows = crop_windows(T_prev, crops.width_m, crops.margin, SYNTH_CAMERA, crops.S)
+def training_set(pairs, idx, n: int, block: int = 1024):
+    """``(X, Y, spec)``: features and labels of the first ``n`` pairs of an open pair store
+    (:func:`sixdof.synth.open_pairs`), read ``block`` pairs at a time; labels are the stored
+    pose changes scaled by the store's Dt and Dr (``spec``, its :class:`~sixdof.synth.PairSpec`
+    fields)."""
+    spec = pairs.attrs["spec"]
     X = np.empty((n, 2 * len(idx) ** 2), np.float32)
-    for s in range(0, n, 200):
-        sl = slice(s, min(n, s + 200))
-        _, d_obs, _ = crops.r.render_tiles(crops.key, T_true[sl], windows[sl], rgb=False)
-        _, d_prev, _ = crops.r.render_tiles(crops.key, T_prev[sl], windows[sl], rgb=False)
-        for j, i in enumerate(range(sl.start, sl.stop)):
-            X[i] = features(d_obs[j], d_prev[j], T_prev[i, 2, 3], idx)
-    return X, encode_labels(dt_true, rv_true, dt_m, dr_rad)
+    delta = np.empty((n, 6), np.float32)
+    for s in range(0, n, block):
+        sl = slice(s, min(n, s + block))
+        X[sl] = features(pairs["depth_b"][sl], pairs["depth_a"][sl], idx)
+        delta[sl] = pairs["delta"][sl]
+    return X, encode_labels(delta[:, :3], delta[:, 3:], spec["dt_m"], np.deg2rad(spec["dr_deg"])), spec
 
 
 def forest_arrays(forest) -> dict:
@@ -106,24 +114,26 @@ def predict_forest(arrays: dict, X) -> np.ndarray:
     return out / len(arrays["roots"])
 
 
-def train_forest(out_dir, mesh_path, width_m: float, grid: int = 20, crop_px: int = 48, margin: float = 0.1,
-                 dt_m: float = 0.02, dr_deg: float = 10.0, n_train: int = 3000, n_trees: int = 40, seed: int = 0,
+def train_forest(out_dir, pairs_path, grid: int = 20, n_train: int = 3000, n_trees: int = 40, seed: int = 0,
                  threads: int = 1) -> dict:
-    """The ``train_forest`` job: fit the forest of one object on ``n_train`` synthetic
-    perturbations and save it to ``out_dir`` (atomically). Returns its ``model.json``."""
+    """The ``train_forest`` job: fit the forest of one object on the first ``n_train`` pairs of
+    its pair store ``pairs_path`` (all of them if it holds fewer) and save it to ``out_dir``
+    (atomically). Returns its ``model.json``."""
     from sklearn.ensemble import RandomForestRegressor
 
-    crops = ModelCrops(mesh_key(mesh_path), mesh_path, width_m, margin, crop_px)
-    idx = lattice(grid, crop_px)
-    dr_rad = float(np.deg2rad(dr_deg))
-    X, Y = training_set(crops, idx, int(n_train), float(dt_m), dr_rad, np.random.default_rng(seed))
+    pairs = open_pairs(pairs_path)
+    n = min(int(n_train), int(pairs.attrs["n_pairs"]))
+    S = int(pairs.attrs["spec"]["crop_px"])
+    X, Y, spec = training_set(pairs, lattice(grid, S), n)
     forest = RandomForestRegressor(n_estimators=n_trees, min_samples_leaf=3, max_features=0.3, random_state=seed,
                                    n_jobs=threads).fit(X, Y)
     arrays = forest_arrays(forest)
-    meta = {"format": "sixdof-forest", "format_version": 1, "grid": int(grid), "crop_px": int(crop_px),
-            "margin": float(margin), "width_m": float(width_m), "dt_m": float(dt_m), "dr_deg": float(dr_deg),
-            "n_train": int(n_train), "trees": int(n_trees), "seed": int(seed), "features": int(X.shape[1]),
-            "nodes": int(len(arrays["left"])), "train_mse": float(np.mean((predict_forest(arrays, X) - Y) ** 2))}
+    meta = {"format": "sixdof-forest", "format_version": FORMAT_VERSION, "grid": int(grid), "crop_px": S,
+            "margin": float(spec["margin"]), "width_m": float(pairs.attrs["width_m"]), "dt_m": float(spec["dt_m"]),
+            "dr_deg": float(spec["dr_deg"]), "sampler": spec["sampler"], "pairs": str(pairs_path),
+            "pairs_seed": int(pairs.attrs["seed"]), "n_train": n, "trees": int(n_trees), "seed": int(seed),
+            "features": int(X.shape[1]), "nodes": int(len(arrays["left"])),
+            "train_mse": float(np.mean((predict_forest(arrays, X) - Y) ** 2))}
     with atomic.atomic_path(out_dir) as tmp:
         Path(tmp).mkdir(parents=True)
         with open(Path(tmp) / FOREST_FILE, "wb") as fh:
@@ -132,14 +142,13 @@ def train_forest(out_dir, mesh_path, width_m: float, grid: int = 20, crop_px: in
     return meta
 
 
-def run_forest_job(settings: dict, mesh_path, info_json, out_dir, seed: int, threads: int = 1) -> dict:
+def run_forest_job(settings: dict, pairs_path, out_dir, seed: int, threads: int = 1) -> dict:
     """The ``train_forest`` job: :func:`train_forest` with the ``evaluate.tan2015`` settings
-    (:func:`sixdof.plan.forest_settings`; Dt in mm there) and the object's width from its
-    ``model_info.json``."""
+    (:func:`sixdof.plan.forest_settings`; their sampler, Dt and Dr chose ``pairs_path``,
+    :func:`sixdof.plan.forest_dataset`)."""
     c = settings
-    return train_forest(out_dir, mesh_path, read_json(info_json)["width_m"], grid=c["grid"], crop_px=c["crop_px"],
-                        dt_m=float(mm_to_m(c["dt_mm"])), dr_deg=c["dr_deg"], n_train=c["n_train"], n_trees=c["n_trees"],
-                        seed=seed, threads=threads)
+    return train_forest(out_dir, pairs_path, grid=c["grid"], n_train=c["n_train"], n_trees=c["n_trees"], seed=seed,
+                        threads=threads)
 
 
 def load_forest(model_dir) -> tuple[dict, dict]:
@@ -148,6 +157,9 @@ def load_forest(model_dir) -> tuple[dict, dict]:
     meta = read_json(model_dir / META_FILE, what="forest description")
     if meta.get("format") != "sixdof-forest":
         raise ValueError(f"{model_dir / META_FILE}: not a saved forest (format {meta.get('format')!r})")
+    if meta.get("format_version") != FORMAT_VERSION:
+        raise ValueError(f"{model_dir / META_FILE}: forest format version {meta.get('format_version')}, expected "
+                         f"{FORMAT_VERSION} (retrain it: rule train_forest)")
     try:
         with np.load(model_dir / FOREST_FILE, allow_pickle=False) as z:
             arrays = {k: z[k] for k in ("left", "right", "feature", "threshold", "value", "roots")}
@@ -169,7 +181,8 @@ class RandomForestTracker(Tracker):
     def __init__(self, model_dir, mesh_path, width_m: float, iterations: int = 2):
         self.forest, self.meta = load_forest(model_dir)
         m = self.meta
-        self.crops = ModelCrops(mesh_key(mesh_path), mesh_path, width_m, m["margin"], m["crop_px"])
+        # the forest learned from renders of the mesh its pairs were drawn from
+        self.crops = ModelCrops(mesh_key(mesh_path), mesh_path, width_m, m["margin"], m["crop_px"], pair_mesh=True)
         self.grid = lattice(m["grid"], m["crop_px"])
         self.iterations, self.dt_m, self.dr_rad = int(iterations), m["dt_m"], float(np.deg2rad(m["dr_deg"]))
 
@@ -187,7 +200,8 @@ class RandomForestTracker(Tracker):
                 break
             win, crop, _, dep, _ = self.crops.render(pose, frame.intrinsics, rgb=False)
             _, d_obs = self.crops.observed(frame, win)
-            y = predict_forest(self.forest, features(d_obs, dep, pose[2, 3], self.grid)[None])[0]
+            x = features(relative_depth(d_obs, pose[2, 3]), relative_depth(dep, pose[2, 3]), self.grid)
+            y = predict_forest(self.forest, x[None])[0]
             dt, rv = decode_labels(y, self.dt_m, self.dr_rad)
             pose = apply_pose_change(pose, dt, rv)
         self.pose = pose

@@ -305,7 +305,8 @@ def test_hand_motions_reach_their_peak_speeds(motion, data_dir):
 def test_the_object_sits_off_the_turntables_axis(data_dir):
     """A hand-placed object's origin is off the turntable's axis, so it moves on a circle of that
     radius as the turntable turns (checked on the posed object, apart from the offset's code);
-    an object too wide for the offset is moved in until it clears the rim."""
+    an object whose centre of mass the offset would put off the turntable is moved in until it
+    rests on it."""
     mesh = meshes.load_mesh(data_dir / "objects/lego/model.ply")
     spec = plan.parse_session("lego-occlusion_h_30")
     rig = simulate.make_rig(3, (320, 180))
@@ -319,9 +320,15 @@ def test_the_object_sits_off_the_turntables_axis(data_dir):
     assert 0.02 <= r.min() and r.max() <= 0.04 and np.ptp(r) < 1e-9   # a circle about the axis
     assert np.ptp(P["obj"][:, 0, 3]) > 2 * r[0] * 0.99                  # which it goes round
     rng = np.random.default_rng(0)
-    big = trimesh.creation.cylinder(radius=0.185, height=0.05, sections=64)  # 5 mm from the limit
-    o = simulate.turntable_offset(big, np.eye(3), rng, (0.03, 0.04))
-    assert np.linalg.norm(big.vertices[:, :2] + o, axis=1).max() <= 0.19 + 1e-12
-    assert 0 < np.linalg.norm(o) <= 0.005
+    # a disc wider than the turntable keeps its offset (it overhangs the rim, resting on it)
+    big = trimesh.creation.cylinder(radius=0.25, height=0.05, sections=64)
+    assert 0.03 <= np.linalg.norm(simulate.turntable_offset(big, np.eye(3), rng, (0.03, 0.04))) <= 0.04
+    # one whose centre of mass would leave the turntable is moved in until it rests on it
+    off = big.copy()
+    off.apply_translation([0.185, 0.0, 0.0])  # its centroid 5 mm inside the limit of 0.19 m
+    for _ in range(20):
+        o = simulate.turntable_offset(off, np.eye(3), rng, (0.03, 0.04))
+        assert np.linalg.norm(off.centroid[:2] + o) <= 0.19 + 1e-12
+    assert 0 < np.linalg.norm(o) <= 0.04
     with pytest.raises(ValueError, match="turntable_offset_mm"):
         simulate.turntable_offset(mesh, np.eye(3), rng, (0.04, 0.02))

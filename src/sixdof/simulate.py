@@ -232,19 +232,20 @@ def turntable_offset(mesh, R_rest, rng, range_m, radius_m: float = scene.TURNTAB
     r"""Where a hand puts an object "in the middle" of the turntable: the (x, y) offset (m) of the
     object's origin from the turntable's axis, in the turntable's frame. Its direction is uniform
     and its length :math:`r` uniform in ``range_m`` ``(lo, hi)``, then shortened where needed so
-    that the object, rotated by ``R_rest``, stays ``rim_m`` inside the turntable's rim:
-    :math:`\max_v \|v_{xy} + o\| \le` ``radius_m`` - ``rim_m`` over its vertices :math:`v`.
-    An object off the axis moves on a circle as the turntable turns, by
-    :math:`2 r \sin(\omega t / 2)` after :math:`t` seconds at :math:`\omega` rad/s, which a
-    tracker that does not move cannot follow."""
+    that the object, rotated by ``R_rest``, rests on the turntable: its centre of mass (the
+    surface centroid :math:`c`, ``mesh.centroid``) at least ``rim_m`` inside the rim,
+    :math:`\|c_{xy} + o\| \le` ``radius_m`` - ``rim_m``. The rest of the object may overhang the
+    rim, as a long object on a small turntable does. An object off the axis moves on a circle as
+    the turntable turns, by :math:`2 r \sin(\omega t / 2)` after :math:`t` seconds at
+    :math:`\omega` rad/s, which a tracker that does not move cannot follow."""
     lo, hi = (float(x) for x in range_m)
     if not 0.0 <= lo <= hi:
         raise ValueError(f"simulate.turntable_offset_mm: need 0 <= low <= high, got {range_m} (m)")
     a = rng.uniform(0.0, 2.0 * np.pi)
     u = np.array([np.cos(a), np.sin(a)])
-    v = (np.asarray(mesh.vertices, np.float64) @ np.asarray(R_rest, np.float64).T)[:, :2]
+    c = (np.asarray(R_rest, np.float64) @ np.asarray(mesh.centroid, np.float64))[:2]
     r = rng.uniform(lo, hi)
-    while r > 0 and np.linalg.norm(v + r * u, axis=1).max() > radius_m - rim_m:
+    while r > 0 and np.linalg.norm(c + r * u) > radius_m - rim_m:
         r *= 0.9 if r > 1e-4 else 0.0
     return r * u
 

@@ -95,7 +95,8 @@ properties:
           Range (low, high) of the distance (mm) between the object's origin and the turntable's
           axis in the occlusion scenario: a hand does not put an object exactly on the axis, so it
           moves on a circle as the turntable turns (sixdof.simulate.turntable_offset). Its
-          direction is random; it is shortened where the object would overhang the rim.
+          direction is random; it is shortened where the object's centre of mass would leave the
+          turntable (the rest of the object may overhang the rim).
       clutter:
         type: array
         items: {type: string, pattern: "^[a-z][a-z0-9_]{0,63}$"}

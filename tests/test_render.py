@@ -118,3 +118,24 @@ def test_a_render_does_not_depend_on_what_was_drawn_before(renderer):
     again_tiles = renderer.render_tiles("dragon", poses[:4], [intr] * 4)
     for a, b in zip(first_tiles, again_tiles):
         assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("device", ["0", "99"])
+def test_the_egl_probe_agrees_with_pyrender(device):
+    """The EGL probe (PyOpenGL alone, without importing pyrender) says yes exactly where
+    pyrender's own offscreen renderer can make an EGL context: on this machine's first device,
+    and not on a device it does not have."""
+    import os
+    import subprocess
+    import sys
+
+    from sixdof.render import _PROBES
+
+    pyrender_probe = ("import os; os.environ['PYOPENGL_PLATFORM'] = 'egl'\n"
+                      "import pyrender; r = pyrender.OffscreenRenderer(8, 8); r.delete()\n")
+    env = {**os.environ, "EGL_DEVICE_ID": device}
+    ours = subprocess.run([sys.executable, "-c", _PROBES["egl"]], capture_output=True, env=env, timeout=120)
+    theirs = subprocess.run([sys.executable, "-c", pyrender_probe], capture_output=True, env=env, timeout=120)
+    assert (ours.returncode == 0) == (theirs.returncode == 0), (ours.stderr[-300:], theirs.stderr[-300:])
+    if device == "99":
+        assert ours.returncode != 0

@@ -33,10 +33,57 @@ from .geometry import opencv_to_opengl
 _PLATFORMS = ("egl", "osmesa")
 _RENDERER = None
 
-_PROBE = (
-    "import os, sys; os.environ['PYOPENGL_PLATFORM'] = sys.argv[1]\n"
-    "import pyrender; r = pyrender.OffscreenRenderer(8, 8); r.delete()\n"
-)
+# The probes run in a subprocess: PyOpenGL binds its platform when first imported, so a process
+# that tried EGL cannot fall back to OSMesa. The EGL probe makes the context pyrender's EGL
+# platform makes (pyrender.platforms.egl: the device of $EGL_DEVICE_ID, an OpenGL 4.1 core
+# context, current without a surface) through PyOpenGL alone: importing pyrender costs 2.8 s of
+# a render job, the probe without it 0.8 s. OSMesa, the rare fallback, is probed through pyrender.
+_PROBES = {
+    "egl": """
+import ctypes, os
+os.environ["PYOPENGL_PLATFORM"] = "egl"
+os.environ.pop("DISPLAY", None)
+from OpenGL import EGL as e, arrays
+def fn(name, res, *args):
+    addr = e.eglGetProcAddress(name)
+    if not addr:
+        return None
+    f = ctypes.CFUNCTYPE(res)(addr)
+    f.argtypes = args
+    return f
+query, platform_display = fn("eglQueryDevicesEXT", e.EGLBoolean), fn("eglGetPlatformDisplayEXT", e.EGLDisplay)
+if query is None:
+    dpy = e.eglGetDisplay(e.EGL_DEFAULT_DISPLAY)
+else:
+    from OpenGL._opaque import opaque_pointer_cls
+    n = e.EGLint()
+    assert query(0, None, ctypes.pointer(n)) and n.value > 0
+    devices = (opaque_pointer_cls("EGLDeviceEXT") * n.value)()
+    assert query(n.value, devices, ctypes.pointer(n))
+    dpy = platform_display(0x313F, devices[int(os.environ.get("EGL_DEVICE_ID", "0"))], None)
+major, minor, count = ctypes.c_long(), ctypes.c_long(), ctypes.c_long()
+assert e.eglInitialize(dpy, major, minor)
+configs = (e.EGLConfig * 1)()
+assert e.eglChooseConfig(dpy, arrays.GLintArray.asArray([
+    e.EGL_SURFACE_TYPE, e.EGL_PBUFFER_BIT, e.EGL_BLUE_SIZE, 8, e.EGL_RED_SIZE, 8, e.EGL_GREEN_SIZE, 8,
+    e.EGL_DEPTH_SIZE, 24, e.EGL_COLOR_BUFFER_TYPE, e.EGL_RGB_BUFFER, e.EGL_RENDERABLE_TYPE, e.EGL_OPENGL_BIT,
+    e.EGL_CONFORMANT, e.EGL_OPENGL_BIT, e.EGL_NONE]), configs, 1, count) and count.value > 0
+assert e.eglBindAPI(e.EGL_OPENGL_API)
+ctx = e.eglCreateContext(dpy, configs[0], e.EGL_NO_CONTEXT, arrays.GLintArray.asArray([
+    e.EGL_CONTEXT_MAJOR_VERSION, 4, e.EGL_CONTEXT_MINOR_VERSION, 1,
+    e.EGL_CONTEXT_OPENGL_PROFILE_MASK, e.EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, e.EGL_NONE]))
+assert ctx and e.eglMakeCurrent(dpy, e.EGL_NO_SURFACE, e.EGL_NO_SURFACE, ctx)
+e.eglDestroyContext(dpy, ctx)
+e.eglTerminate(dpy)
+""",
+    "osmesa": """
+import os
+os.environ["PYOPENGL_PLATFORM"] = "osmesa"
+import pyrender
+r = pyrender.OffscreenRenderer(8, 8)
+r.delete()
+""",
+}
 
 
 def select_platform() -> str:
@@ -48,7 +95,7 @@ def select_platform() -> str:
         return chosen
     for platform in _PLATFORMS:
         try:
-            ok = subprocess.run([sys.executable, "-c", _PROBE, platform], capture_output=True,
+            ok = subprocess.run([sys.executable, "-c", _PROBES[platform]], capture_output=True,
                                 timeout=120).returncode == 0
         except subprocess.TimeoutExpired:
             ok = False

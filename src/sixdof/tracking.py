@@ -88,9 +88,10 @@ def run_track_job(entry: dict, obj: str, stores, out_paths, mesh_path, info_json
     closed-loop file (:func:`sixdof.closed_loop.read_iterations`, rule closed_loop). ``wrap``
     (studies only, e.g. :class:`sixdof.trackers.filters.AlphaBetaFilter`): a function of the
     tracker returning the tracker to run."""
-    import torch
+    if entry["kind"] in ("deep", "custom"):  # torch takes 3 s to import: only where a tracker may use it
+        import torch
 
-    torch.set_num_threads(threads)
+        torch.set_num_threads(threads)
     width_m = read_json(info_json)["width_m"]
     if entry["kind"] == "deep" and eval_cfg.get("iterations") == "auto":
         from .closed_loop import read_iterations

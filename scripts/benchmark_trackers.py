@@ -152,10 +152,19 @@ def main():
     R["static"] = timed(StaticTracker(), frames, gt, valid)
     R["icp"] = timed(ICPTracker(mesh, width), frames, gt, valid)
     forest = Path(f"results/forests/tan2015_{a.object}")
-    if not forest.is_dir():  # the run's forest (rule train_forest), else one trained here the same way
+    if not forest.is_dir():  # the run's forest (rule train_forest), else one fitted here the same way
+        from snakemake.utils import validate
+
+        from sixdof.formats import SCHEMA_DIR
+        from sixdof.plan import forest_dataset, forest_settings
+
+        cfg = yaml.safe_load(Path("config.yaml").read_text())
+        validate(cfg, str(SCHEMA_DIR / "config.schema.yaml"))  # fills in the schema's defaults
+        c = forest_settings(cfg["evaluate"])
         t0 = time.perf_counter()
         forest = Path(tempfile.mkdtemp()) / "forest"
-        train_forest(forest, mesh, width, threads=1)
+        train_forest(forest, Path("results/synth") / f"{forest_dataset(a.object, cfg['evaluate'])}.zarr", grid=c["grid"],
+                     n_train=c["n_train"], n_trees=c["n_trees"], threads=1)
         out["tan2015_training_s"] = time.perf_counter() - t0
     R["tan2015"] = timed(RandomForestTracker(forest, mesh, width), frames, gt, valid)
     for m in a.models:

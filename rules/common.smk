@@ -131,6 +131,11 @@ def pair_spec(wildcards):
     return dataset_spec(wildcards.dataset, config["synth"])
 
 
+def forest_pairs(wildcards):
+    """The pair store the Tan et al. 2015 forest of one object is fitted on (sixdof.plan.forest_dataset)."""
+    return f"results/synth/{forest_dataset(wildcards.object, config['evaluate'])}.zarr"
+
+
 def model_stores(wildcards):
     if wildcards.model not in MODEL_PLAN or MODEL_PLAN[wildcards.model].get("use"):
         raise ValueError(f"model {wildcards.model!r} is not trained by this run; it trains {trained_models(MODEL_PLAN)}")

@@ -86,7 +86,7 @@ rule train_forest:
     (sampler, Dt and Dr of evaluate.tan2015), saved as plain arrays (sixdof.trackers.tan2015);
     the tracking jobs load it."""
     input:
-        pairs=lambda wc: f"results/synth/{forest_dataset(wc.object, config['evaluate'])}.zarr",
+        pairs=forest_pairs,
     output:
         directory("results/forests/tan2015_{object}"),
     params:

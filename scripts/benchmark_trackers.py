@@ -132,7 +132,9 @@ def main():
     a = ap.parse_args()
 
     import torch
+    from snakemake.utils import validate
 
+    from sixdof.formats import SCHEMA_DIR
     from sixdof.protocols import sequence_frames
     from sixdof.sequences import open_sequence
     from sixdof.trackers import StaticTracker
@@ -140,6 +142,8 @@ def main():
     from sixdof.trackers.tan2015 import RandomForestTracker, train_forest
 
     torch.set_num_threads(a.threads)
+    cfg = yaml.safe_load(Path("config.yaml").read_text())
+    validate(cfg, str(SCHEMA_DIR / "config.schema.yaml"))  # the run's config, the schema's defaults filled in
     seq = open_sequence(f"results/sequences/{a.object}/{a.sequence}.zarr")
     frames = list(sequence_frames(seq))
     info = json.loads(Path(f"results/objects/{a.object}/model_info.json").read_text())
@@ -153,13 +157,8 @@ def main():
     R["icp"] = timed(ICPTracker(mesh, width), frames, gt, valid)
     forest = Path(f"results/forests/tan2015_{a.object}")
     if not forest.is_dir():  # the run's forest (rule train_forest), else one fitted here the same way
-        from snakemake.utils import validate
-
-        from sixdof.formats import SCHEMA_DIR
         from sixdof.plan import forest_dataset, forest_settings
 
-        cfg = yaml.safe_load(Path("config.yaml").read_text())
-        validate(cfg, str(SCHEMA_DIR / "config.schema.yaml"))  # fills in the schema's defaults
         c = forest_settings(cfg["evaluate"])
         t0 = time.perf_counter()
         forest = Path(tempfile.mkdtemp()) / "forest"
@@ -172,9 +171,8 @@ def main():
         if d.is_dir():
             deep = DeepTracker(d, mesh, width, iterations=a.iterations)
             R[f"deep:{m}"] = timed(deep, frames, gt, valid)
-            ev = yaml.safe_load(Path("config.yaml").read_text()).get("evaluate", {})
-            dc = ev.get("depth_check", {})
-            check = {"depth_check_mm": dc.get("truncation_mm", 20.0)} if dc.get("enabled") else None
+            dc = cfg["evaluate"]["depth_check"]
+            check = {"depth_check_mm": dc["truncation_mm"]} if dc["enabled"] else None
             if check:  # with config.yaml's depth check (evaluate.depth_check), and done plainly
                 for name, (fr, g, v, proto) in {a.sequence: (frames, gt, valid, "reset"),
                                                  a.still_sequence: still}.items():
@@ -186,8 +184,8 @@ def main():
                     R[f"deep:{m}, depth check, {name}"]["max_pose_difference_from_plain"] = float(
                         np.nanmax(np.abs(p1 - p2)))
             if a.pose_samples > 1:  # at the offsets of config.yaml's evaluate.pose_samples
-                ps = ev.get("pose_samples", {})
-                offsets = {k: ps[c] for k, c in (("sample_mm", "mm"), ("sample_deg", "deg")) if c in ps}
+                ps = cfg["evaluate"]["pose_samples"]
+                offsets = {"sample_mm": ps["mm"], "sample_deg": ps["deg"]}
                 sampled = DeepTracker(d, mesh, width, iterations=a.iterations, pose_samples=a.pose_samples, **offsets)
                 R[f"deep:{m}, {a.pose_samples} pose samples"] = timed(sampled, frames, gt, valid)
                 if check:

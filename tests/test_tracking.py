@@ -260,19 +260,16 @@ def test_truncated_depth_residual_known_answer():
     assert np.isinf(truncated_depth_residual(obs, ren, mask, 0.02, min_pixels=3)[0])
 
 
-CLEAN = {"background": 0.0, "hand": 0.0, "hsv": 0.0, "rgb_noise": 0.0, "depth_noise_mm": 0.0, "blur": 0.0, "kinect_depth": 0.0,
-         "dropout": 0.0, "holes": 0.0, "near_background": 0.0}
-
-
 @pytest.fixture(scope="module")
 def dog_pairs(data_dir, tmp_path_factory):
     """A pair store of dog at the Tan et al. forest's default sampling (uniform, 20 mm, 10 deg),
     without the capture augmentations: the tests' frames are clean renders of the object alone."""
     from sixdof.synth import PairSpec, synthesize
 
+    clean = dict.fromkeys(PairSpec().augment, 0.0)  # every augmentation off
     out = tmp_path_factory.mktemp("pairs") / "dog-uniform2017-dt20-dr10.zarr"
     synthesize(out, "dog", data_dir / "objects/dog/model.ply", 0.187, 1536,
-               PairSpec(crop_px=48, dt_m=0.02, dr_deg=10.0, sampler="uniform2017", augment=CLEAN), seed=0, processes=2)
+               PairSpec(crop_px=48, dt_m=0.02, dr_deg=10.0, sampler="uniform2017", augment=clean), seed=0, processes=2)
     return out
 
 

@@ -55,8 +55,8 @@ def features(rel_obs_m, rel_render_m, idx) -> np.ndarray:
     """The feature vectors (module docstring) of crops: observed and rendered depth relative to
     the previous pose's origin (m, missing = ``FAR_M`` or more), ``(..., S, S)`` each ->
     ``(..., 2 * len(idx)**2)`` float32."""
-    d = np.asarray(rel_obs_m, np.float32)[..., idx[:, None], idx[None, :]]
-    r = np.asarray(rel_render_m, np.float32)[..., idx[:, None], idx[None, :]]
+    d = np.asarray(rel_obs_m)[..., idx[:, None], idx[None, :]].astype(np.float32)  # the lattice only
+    r = np.asarray(rel_render_m)[..., idx[:, None], idx[None, :]].astype(np.float32)
     on, seen = r < FAR_M, d < FAR_M
     f = np.where(on & seen, np.clip(d - r, -CLIP_M, CLIP_M), CLIP_M)
     g = np.where(~on & seen, np.clip(d, -CLIP_M, CLIP_M), CLIP_M)

@@ -138,6 +138,15 @@ def test_a_pretrained_plan_fine_tunes_and_uses_the_generic_model():
     assert model_dir(plan, "generic") == "data/pretrained/generic" and model_dir(plan, "multi") == "results/models/multi"
     for m in ("specific_a", "specific_b", "multi", "loo_a", "loo_b"):
         assert plan[m]["init"] == "data/pretrained/generic" and plan[m]["lr"] == 3e-4
+    # the Table 2 sweep is fine-tuned as the specific model is, each at its own Dt and Dr; the 2017
+    # baseline (another network) is trained from random weights at its own learning rate
+    swept = model_plan({**models, "sweep": {"objects": ["a"], "dt_mm": [10, 30], "dr_deg": [15, 25]},
+                        "garon2017": MODELS["garon2017"]}, synth, train_cfg, ["a", "b"], ["x", "y"])
+    for m, (dt, dr) in {"sweep_dt10_dr15_a": (10, 15), "sweep_dt10_dr25_a": (10, 25), "sweep_dt30_dr15_a": (30, 15)}.items():
+        assert swept[m]["init"] == "data/pretrained/generic" and swept[m]["lr"] == 3e-4 and swept[m]["objects"] == ["a"]
+        assert parse_dataset_name(swept[m]["datasets"][0]) == {"object": "a", "sampler": "paper", "dt_mm": dt, "dr_deg": dr}
+        assert swept[m]["max_pairs_per_epoch"] is None
+    assert "init" not in swept["garon2017_a"] and swept["garon2017_a"]["lr"] == 0.005
     assert set(datasets_of(plan)) == {dataset_name(o, "paper", 30, 20) for o in "abxy"}
     # the fine-tuned multi-object model trains on the benchmark objects, its cap per object; a
     # leave-one-out model keeps the others

@@ -91,7 +91,7 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
 
     Each model's ``max_pairs_per_epoch`` is ``train.max_pairs_per_epoch`` (None: every pair).
 
-    With ``train.init: pretrained``, ``specific``, ``multi`` and ``loo`` models carry
+    With ``train.init: pretrained``, ``specific``, ``multi``, ``loo`` and ``sweep`` models carry
     ``init`` = ``train.pretrained`` (they are fine-tuned from it, at ``train.finetune_lr``, with
     ``occluder`` = ``train.finetune_occluder`` and ``hands`` = ``train.finetune_hands`` with the
     sprite bank :data:`HAND_BANK` when their probability is above 0), and ``generic`` carries
@@ -100,14 +100,18 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
     model learnt) and its epoch cap counts per object (``train.max_pairs_per_epoch`` times the
     benchmark objects), so that each object gets the fine-tuning it gets in its specific model.
     ``loo_<o>`` keeps the others: it stands for an object it never saw, and fine-tuned on the two
-    other benchmark objects alone it lost that object (docs/training_pairs.md).
+    other benchmark objects alone it lost that object (docs/training_pairs.md). A ``sweep`` model
+    is fine-tuned as the specific model of its object is, with its own Dt and Dr: trained from
+    random weights on the run's few thousand pairs, every sweep model had lost to the Static
+    sanity tracker in most of Table 2's occlusion columns (docs/training_pairs.md).
 
     With ``train.init: scratch``, the ``specific``, ``multi``, ``generic`` and ``loo`` models carry
     ``occluder`` = ``train.occluder`` and ``hands`` = ``train.hands`` (the straight-edged occluder
     and the holding hands of models trained from random weights; off by default; both were
     measured and rejected for the pretrained generic model: docs/training_pairs.md) when their
     probability is above 0; the Table 2 sweep and the 2017 baseline keep the paper's
-    recipe."""
+    recipe. The 2017 baseline is trained from random weights either way (there is no
+    pretrained model of its network)."""
     s = synth_cfg
     base = (s["sampler"], s["dt_mm"], s["dr_deg"])
     net = {"architecture": train_cfg["architecture"], "width": train_cfg["width"]}
@@ -137,7 +141,7 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
         plan[name] = {"datasets": [dataset_name(o, *setting) for o in objects], "network": dict(network), "lr": lr,
                       "role": role, "objects": list(objects),
                       "max_pairs_per_epoch": cap * len(objects) if per_object and cap else cap}
-        if pretrained and role in ("specific", "multi", "loo"):
+        if pretrained and role in ("specific", "multi", "loo", "sweep"):
             plan[name].update(init=pretrained, lr=train_cfg["finetune_lr"])
             add_occluder(name, "finetune_occluder")
             add_hands(name, "finetune_hands")

@@ -322,8 +322,8 @@ def test_tiny_full_reproduction_tables_and_report(tiny_run):
 
 def test_tiny_fine_tuning_from_a_pretrained_model(tiny_run):
     """train.init: pretrained on the real DAG, the tiny run's generic model standing in for the
-    committed one: specific, multi and leave-one-out are fine-tuned from it, generic is not
-    trained but used as it is by its tracker."""
+    committed one: specific, multi, leave-one-out and the Table 2 sweep are fine-tuned from it,
+    generic is not trained but used as it is by its tracker."""
     import shutil
 
     from sixdof.training import load_model
@@ -333,7 +333,9 @@ def test_tiny_fine_tuning_from_a_pretrained_model(tiny_run):
     (workdir / "pre.yaml").write_text("train:\n  init: pretrained\n  pretrained: pre/generic\n  finetune_lr: 0.0002\n")
     jobs = job_counts(run_snakemake(["train", "-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "pre.yaml"],
                                     cwd=workdir).stdout)
-    assert jobs["train_model"] == 3 and jobs["models_report"] == 1     # specific_lego, multi, loo_lego
+    # specific_lego, multi, loo_lego and the sweep's two (Dt 10 / 30 at Dr 15): the tiny run trained
+    # the sweep from random weights, and fine-tuned it is another model
+    assert jobs["train_model"] == 5 and jobs["models_report"] == 1
     assert jobs["synth_hands"] == 1                                    # the fine-tuning hands' sprite bank
     run_snakemake(["results/models/specific_lego", "--cores", "1", "--configfile", "config/tiny.yaml", "pre.yaml"],
                   cwd=workdir)

@@ -6,9 +6,9 @@ from snakemake.utils import validate
 from sixdof.formats import SCHEMA_DIR
 from sixdof.objects import read_objects_sheet, select_objects
 from sixdof.hashing import config_hash, derive_seed
-from sixdof.plan import (DATASET_PATTERN, HAND_BANK, MODEL_PATTERN, dataset_name, dataset_spec, datasets_of,
+from sixdof.plan import (DATASET_PATTERN, HAND_BANK, MODEL_PATTERN, calibration_sessions, dataset_name, dataset_spec, datasets_of,
                          depth_check_settings, forest_dataset, forest_dir, forest_settings, model_dir, model_plan, parse_dataset_name, release_sequences,
-                         session_names, tracker_plan, tracker_settings, trained_models)
+                         object_session_suffixes, session_names, tracker_plan, tracker_settings, trained_models)
 
 
 validate(config, str(SCHEMA_DIR / "config.schema.yaml"))
@@ -51,6 +51,8 @@ from sixdof.scenarios import SEQUENCE_PATTERN, sequence_names
 
 SEQUENCES = sequence_names(config["capture"]["scenarios"])
 SESSIONS = session_names(BENCHMARK_OBJECTS, SEQUENCES, config["capture"]["pivot_corners"])
+CALIB_SESSIONS = calibration_sessions(config["capture"]["pivot_corners"])
+OBJECT_SESSION_SUFFIXES = object_session_suffixes(SEQUENCES)
 SIMULATED = config["capture"]["source"] == "simulated"
 # raw logs: written by the simulator, or a folder of real recordings with the same layout
 RAW_DIR = "resources/raw" if SIMULATED else config["capture"]["source"]

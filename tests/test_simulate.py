@@ -185,6 +185,26 @@ def test_deterministic_from_seed(tmp_path, data_dir):
     assert (tmp_path / "c/raw/vicon.csv").read_bytes() != (outs[0] / "raw/vicon.csv").read_bytes()
 
 
+def test_a_batch_of_sessions_writes_what_each_session_alone_writes(sim, tmp_path, data_dir):
+    """The simulator's batch job (one process, one renderer for several sessions) writes the
+    same bytes as the sessions simulated one at a time, in any order: run here in the order
+    opposite to the fixture's, so that nothing one session leaves in the renderer reaches the next."""
+    names = ["calib_pivot_0", "lego-stability_near_1", "lego-interaction_hard"]
+    out = tmp_path / "batch"
+    summaries = simulate.run_sessions_job(names, [data_dir / "objects/lego/model.ply"], [out / "raw" / n for n in names],
+                                          [out / "truth" / n for n in names], [out / f"{n}.png" for n in names], 7, CFG)
+    assert len(summaries) == 3
+    for n in names:
+        for kind in ("raw", "truth"):
+            files = sorted(p.relative_to(sim / kind / n) for p in (sim / kind / n).rglob("*") if p.is_file())
+            assert files and files == sorted(p.relative_to(out / kind / n) for p in (out / kind / n).rglob("*") if p.is_file())
+            for rel in files:
+                assert (out / kind / n / rel).read_bytes() == (sim / kind / n / rel).read_bytes(), (n, kind, rel)
+        assert (out / f"{n}.png").read_bytes() == (sim / f"{n}.png").read_bytes()
+    with pytest.raises(ValueError, match="2 sessions but 1 raw"):
+        simulate.run_sessions_job(names[:2], [], [out / "x"], [out / "y", out / "z"], [out / "a", out / "b"], 7, CFG)
+
+
 def test_only_reports_read_the_truth():
     """The hidden truth is written by the simulator and may be read by accuracy reports only."""
     from conftest import ROOT

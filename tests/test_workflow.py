@@ -25,9 +25,12 @@ def test_dry_run_default_and_paper(workdir):
                                      cwd=workdir).stdout)
     assert default["prepare_object"] == 9
     assert paper["prepare_object"] == 44  # 11 benchmark + 33 other objects
-    # 4 pivot corners + checkerboard + depth target + empty rig, then per object: objcal + 27 sequences
-    assert default["simulate_session"] == 7 + 3 * 28
-    assert paper["simulate_session"] == 7 + 11 * 28
+    # the simulator: one job for the rig's 7 calibration sessions (4 pivot corners, checkerboard,
+    # depth target, empty rig), one per object for its 28 (objcal + 27 sequences); every session
+    # but the empty rig's is ingested
+    assert default["simulate_calibration_sessions"] == paper["simulate_calibration_sessions"] == 1
+    assert default["simulate_object_sessions"] == 3 and paper["simulate_object_sessions"] == 11
+    assert default["ingest_session"] == 6 + 3 * 28 and paper["ingest_session"] == 6 + 11 * 28
     assert default["ground_truth_sequence"] == 3 * 27 and paper["ground_truth_sequence"] == 11 * 27
     assert default["object_calibration"] == 3 and default["accuracy_report"] == 1
     # training: 9 objects at the default setting, 3 sweep settings of dragon, 3 baseline sets;
@@ -166,7 +169,7 @@ def test_tiny_training_jobs(tiny_run):
     jobs = job_counts(proc.stdout)
     assert jobs["synthesize"] == 1 and jobs["train_model"] == 3     # multi, generic, loo_lego
     assert jobs["models_report"] == 1
-    assert jobs.get("prepare_object") == 1 and "simulate_session" not in jobs
+    assert jobs.get("prepare_object") == 1 and not {"simulate_calibration_sessions", "simulate_object_sessions"} & set(jobs)
     # the whole DAG: the trackers using those models are rerun and rescored, nothing else
     jobs = job_counts(run_snakemake(["-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "more.yaml"],
                                     cwd=workdir).stdout)
@@ -208,7 +211,7 @@ def test_the_fine_tuning_study_scores_a_model_of_a_finished_run(tiny_run, tmp_pa
 def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):
     (workdir / "real.yaml").write_text(f"capture:\n  source: {tmp_path}\n")
     proc = run_snakemake(["simulate", "-n", "--configfile", "real.yaml"], cwd=workdir)
-    assert "simulate_session" not in proc.stdout
+    assert "simulate_" not in proc.stdout
 
 
 def _table3_cell(csv_path, tracker, column):

@@ -16,12 +16,22 @@ MODEL_PATTERN = r"[a-z][a-z0-9_]{0,127}"
 
 
 # ------------------------------------------------------------------------- capture sessions
+def calibration_sessions(n_pivot: int = 4) -> list[str]:
+    """The rig's calibration sessions: the probe on each of ``n_pivot`` board corners, the
+    checkerboard, the depth target and the empty rig."""
+    return [f"calib_pivot_{k}" for k in range(n_pivot)] + ["calib_checkerboard", "calib_depth_target", "calib_background"]
+
+
+def object_session_suffixes(sequences) -> list[str]:
+    """What follows ``<object>-`` in the names of one object's sessions: its object calibration,
+    then its sequences."""
+    return ["objcal"] + list(sequences)
+
+
 def session_names(objects, sequences, n_pivot: int = 4) -> list[str]:
-    names = [f"calib_pivot_{k}" for k in range(n_pivot)] + ["calib_checkerboard", "calib_depth_target",
-                                                             "calib_background"]
-    for o in objects:
-        names += [f"{o}-objcal"] + [f"{o}-{s}" for s in sequences]
-    return names
+    """Every capture session: :func:`calibration_sessions`, then each object's
+    (:func:`object_session_suffixes`)."""
+    return calibration_sessions(n_pivot) + [f"{o}-{s}" for o in objects for s in object_session_suffixes(sequences)]
 
 
 def parse_session(name: str) -> dict:

@@ -1089,3 +1089,27 @@ def run_session_job(session: str, mesh_paths, raw_dir, truth_dir, contact_sheet,
     if spec["kind"] in ("sequence", "background"):
         others = {oid: load_mesh(path) for oid, path in (other_meshes or {}).items()}
     return simulate_session(session, raw_dir, truth_dir, contact_sheet, seed, cfg, meshes_by_id, others)
+
+
+def run_sessions_job(sessions, mesh_paths, raw_dirs, truth_dirs, contact_sheets, seed: int, cfg: dict,
+                     other_meshes: dict | None = None, log=None) -> list:
+    """The Snakemake job of a batch of sessions (one object's, or the calibration sessions), one
+    after the other in this process: :func:`run_session_job` for each, ``raw_dirs[k]``,
+    ``truth_dirs[k]`` and ``contact_sheets[k]`` the outputs of ``sessions[k]`` (each written
+    atomically by :func:`simulate_session`). The process's imports, OpenGL probe and renderer
+    (with the lab's textures) are set up once instead of once per session, and the files written
+    are the same: measured on six of dog's sessions, 38.0 s in one process against 58.2 s in six,
+    byte-identical folders (docs/raw_formats.md). ``mesh_paths``: the mesh of the batch's object
+    (empty for the calibration sessions). Returns the sessions' summaries."""
+    n = len(sessions)
+    if not (len(raw_dirs) == len(truth_dirs) == len(contact_sheets) == n):
+        raise ValueError(f"{n} sessions but {len(raw_dirs)} raw, {len(truth_dirs)} truth and "
+                         f"{len(contact_sheets)} contact-sheet outputs")
+    summaries = []
+    for session, raw, truth, sheet in zip(sessions, raw_dirs, truth_dirs, contact_sheets):
+        needs_mesh = "object" in parse_session(session)
+        summaries.append(run_session_job(session, mesh_paths if needs_mesh else [], raw, truth, sheet, seed, cfg,
+                                         other_meshes))
+        if log is not None:
+            log.info("%s: %s", session, summaries[-1])
+    return summaries

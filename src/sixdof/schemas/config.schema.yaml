@@ -54,7 +54,7 @@ properties:
         type: string
         default: simulated
         description: >-
-          "simulated" runs the rig simulator (rule simulate_session); any other value is the path of
+          "simulated" runs the rig simulator (rules simulate_calibration_sessions and simulate_object_sessions); any other value is the path of
           a folder of real raw logs with the same layout (docs/raw_formats.md).
       scenarios:
         type: array

@@ -1,15 +1,16 @@
 from sixdof.runlog import log_to
-from sixdof.simulate import run_session_job
+from sixdof.simulate import run_sessions_job
 
+meshes = snakemake.input.get("meshes", [])  # the object's mesh file; none for the calibration sessions
 with log_to(snakemake.log[0]) as log:
-    summary = run_session_job(
-        snakemake.wildcards.session,
-        snakemake.input.meshes,
+    run_sessions_job(
+        snakemake.params.sessions,
+        [meshes] if isinstance(meshes, str) else list(meshes),
         snakemake.output.raw,
         snakemake.output.truth,
         snakemake.output.contact,
         seed=snakemake.params.seed,
         cfg=snakemake.params.sim,
         other_meshes=snakemake.params.clutter,
+        log=log,
     )
-    log.info("%s", summary)

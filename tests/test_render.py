@@ -139,3 +139,29 @@ def test_the_egl_probe_agrees_with_pyrender(device):
     assert (ours.returncode == 0) == (theirs.returncode == 0), (ours.stderr[-300:], theirs.stderr[-300:])
     if device == "99":
         assert ours.returncode != 0
+
+
+def test_meshes_at_one_distance_are_drawn_in_name_order():
+    """pyrender draws far to near by the node origin's distance; ties (meshes at one origin) go by
+    the mesh key, not by the set order of the nodes (their memory addresses), so a process's
+    renders do not depend on what it drew before (sixdof.render._deterministic_draw_order)."""
+    import pyrender
+    import trimesh
+    from pyrender.renderer import Renderer as PyrenderRenderer
+
+    from sixdof import render
+
+    render._deterministic_draw_order()
+    render._deterministic_draw_order()  # idempotent
+    scene = pyrender.Scene()
+    scene.add(pyrender.PerspectiveCamera(yfov=1.0), pose=np.eye(4))
+    box = pyrender.Mesh.from_trimesh(trimesh.creation.box())
+    rng = np.random.default_rng(3)
+    names = [f"m{v:04d}" for v in rng.permutation(9000)[:24]]
+    for name in names:
+        scene.add(box, name=name, pose=np.eye(4))
+    far = np.eye(4)
+    far[2, 3] = -5.0
+    scene.add(box, name="zz_far", pose=far)
+    order = [n.name for n in PyrenderRenderer._sorted_mesh_nodes(None, scene)]
+    assert order == ["zz_far"] + sorted(names)

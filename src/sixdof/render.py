@@ -150,6 +150,7 @@ class Renderer:
 
         if not msaa:
             _disable_msaa()
+        _deterministic_draw_order()
         self.msaa = msaa
 
         self._pr = pyrender
@@ -479,6 +480,34 @@ def _disable_msaa() -> None:
 
     single_sample._sixdof_single_sample = True
     prr.glRenderbufferStorageMultisample = single_sample
+
+
+def _deterministic_draw_order() -> None:
+    """Make pyrender draw its meshes in an order that depends on the scene alone. pyrender sorts
+    the opaque (then the transparent) mesh nodes far to near by their origin's distance to the
+    camera, a stable sort over a ``set`` of nodes, so meshes at the same distance (the room, the
+    table, the turntable: all at the world origin) are drawn in the set's order, which follows
+    the nodes' memory addresses; where two surfaces tie in depth the last one drawn wins the
+    pixel. A process that simulated other sessions before (``sixdof.simulate.run_sessions_job``)
+    thus changed one pixel in every colour frame of lego's ``occlusion_h_45`` (by up to 8 levels).
+    Ties are broken by the node's name (the mesh key) instead; idempotent."""
+    import pyrender.renderer as prr
+
+    if getattr(prr.Renderer._sorted_mesh_nodes, "_sixdof", False):
+        return
+
+    def _sorted_mesh_nodes(self, scene):
+        cam = scene.get_pose(scene.main_camera_node)[:3, 3]
+
+        def order(n):
+            return -np.linalg.norm(scene.get_pose(n)[:3, 3] - cam), n.name or ""
+
+        nodes = list(scene.mesh_nodes)
+        return (sorted((n for n in nodes if not n.mesh.is_transparent), key=order)
+                + sorted((n for n in nodes if n.mesh.is_transparent), key=order))
+
+    _sorted_mesh_nodes._sixdof = True
+    prr.Renderer._sorted_mesh_nodes = _sorted_mesh_nodes
 
 
 def _close_renderer() -> None:

@@ -95,7 +95,8 @@ def test_tiny_capture_chain(tiny_run):
     assert (raw / "lego-occlusion_h_75/kinect/depth/000000.png").is_file()
     assert (workdir / "resources/truth/lego-occlusion_h_75/truth.json").is_file()
     assert (workdir / "results/simulate/contact_sheets/calib_checkerboard.png").is_file()
-    assert (workdir / "benchmarks/simulate/calib_checkerboard.tsv").is_file()
+    # the simulator's jobs: the rig's calibration sessions, and each object's sessions
+    assert (workdir / "benchmarks/simulate/calibration.tsv").is_file() and (workdir / "benchmarks/simulate/lego.tsv").is_file()
     assert not any(p.name.startswith(".") for p in raw.iterdir())  # no temporary leftovers
     assert (workdir / "results/calibration/objects/lego_overlay.png").is_file()
     assert len(list((workdir / "results/ground_truth/lego").glob("*.parquet"))) == 27

@@ -4,21 +4,45 @@
 # calibration; the object ICP needs corrected depth, so it comes last.
 
 
-rule ingest_session:
+# one job per batch of sessions, as the simulator writes them: the rig's calibration sessions, and
+# each object's object calibration and sequences (sixdof.capture.ingest_sessions); a failed batch
+# names every damaged session's file in its log
+rule ingest_calibration_sessions:
     input:
-        raw_session,
+        raw=[f"{RAW_DIR}/{s}" for s in CALIB_SESSIONS],
     output:
-        "results/ingest/{session}.json",
+        [f"results/ingest/{s}.json" for s in CALIB_SESSIONS],
     log:
-        "logs/ingest/{session}.log",
+        "logs/ingest/calibration.log",
+    benchmark:
+        "benchmarks/ingest/calibration.tsv"
     threads: 1
     resources:
         mem_mb=1000,
-        runtime=10,
+        runtime=5 + len(CALIB_SESSIONS),
     conda:
         "../envs/sixdof.yaml"
     script:
-        "../workflow_scripts/ingest_session.py"
+        "../workflow_scripts/ingest_sessions.py"
+
+
+rule ingest_object_sessions:
+    input:
+        raw=object_sessions_raw,
+    output:
+        [f"results/ingest/{{object}}-{s}.json" for s in OBJECT_SESSION_SUFFIXES],
+    log:
+        "logs/ingest/{object}.log",
+    benchmark:
+        "benchmarks/ingest/{object}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5 + len(OBJECT_SESSION_SUFFIXES),
+    conda:
+        "../envs/sixdof.yaml"
+    script:
+        "../workflow_scripts/ingest_sessions.py"
 
 
 rule ingest:

@@ -68,9 +68,14 @@ wildcard_constraints:
     sequence=SEQUENCE_PATTERN,
 
 
-def raw_session(wildcards):
-    """The raw folder of one capture session (simulated or real)."""
-    return f"{RAW_DIR}/{wildcards.session}"
+def object_sessions_raw(wildcards):
+    """The raw folders of one object's sessions: its object calibration, then its sequences."""
+    return [f"{RAW_DIR}/{wildcards.object}-{s}" for s in OBJECT_SESSION_SUFFIXES]
+
+
+def object_sequences_raw(wildcards):
+    """The raw folders of one object's sequences."""
+    return [f"{RAW_DIR}/{wildcards.object}-{s}" for s in SEQUENCES]
 
 
 def object_calibration_inputs(wildcards):

@@ -1,25 +1,28 @@
 # Stage "ground_truth": per-frame object poses by the paper's chain.
 
 
-rule ground_truth_sequence:
+# one job per object: its sequences one after the other (sixdof.ground_truth.ground_truth_job)
+rule ground_truth_object:
     input:
-        raw=f"{RAW_DIR}/{{object}}-{{sequence}}",
-        checked="results/ingest/{object}-{sequence}.json",
+        raw=object_sequences_raw,
+        checked=[f"results/ingest/{{object}}-{s}.json" for s in SEQUENCES],
         kinect="results/calibration/kinect.json",
         sync="results/calibration/sync.json",
         objcal="results/calibration/objects/{object}.json",
     output:
-        "results/ground_truth/{object}/{sequence}.parquet",
+        [f"results/ground_truth/{{object}}/{s}.parquet" for s in SEQUENCES],
     params:
         max_gap_frames=config["calibration"]["gt_max_gap_frames"],
         smooth_ms=config["calibration"]["gt_smooth_ms"],
         smooth_order=config["calibration"]["gt_smooth_order"],
     log:
-        "logs/ground_truth/{object}/{sequence}.log",
+        "logs/ground_truth/{object}.log",
+    benchmark:
+        "benchmarks/ground_truth/{object}.tsv"
     threads: 1
     resources:
         mem_mb=1000,
-        runtime=5,
+        runtime=5 + len(SEQUENCES) // 3,
     conda:
         "../envs/sixdof.yaml"
     script:

@@ -562,32 +562,43 @@ def test_objects_sheet_with_bom_and_crlf_reads_the_same(tmp_path):
 
 # ----------------------------------------------------------------------- through the DAG
 @pytest.mark.workflow
-def test_a_few_cases_through_the_real_dag(raw, tmp_path):
-    """A recorded-sessions folder (``capture.source``) with damaged sessions: the ingest job of
-    each fails with the file in the log and leaves no output; a BOM-and-CRLF session ingests to
-    the same summary as the clean one; a config value out of range stops the dry run."""
+def test_a_few_cases_through_the_real_dag(raw, tmp_path, data_dir):
+    """A recorded-sessions folder (``capture.source``, one object's interaction sequences and its
+    object calibration) with two damaged sessions: the object's ingest job fails, names both
+    damaged files in its log and leaves none of its outputs; repaired, with one session saved with
+    a BOM and CRLF line ends, the batch ingests, that session to the same summary as the clean
+    one; a config value out of range stops the dry run."""
     wd = workflow_copy(tmp_path / "wf")
-    src = tmp_path / "recorded"
-    for session in (S, O):
-        shutil.copytree(raw / session, src / session)
-    shutil.copytree(raw / S, src / "clean" / S)
-    json_edit(setter("sequence", "occlusion_h_75"))(src / O / SJ)
-    bom_crlf(src / S / KC)
+    src, pristine = tmp_path / "recorded", tmp_path / "pristine"
+    mesh = {"lego": meshes.load_mesh(data_dir / "objects/lego/model.ply")}
+    others = ["lego-objcal"] + [f"lego-interaction_{k}" for k in ("translation", "rotation", "full")]
+    for name in others:
+        simulate.simulate_session(name, pristine / name, tmp_path / "truth" / name, tmp_path / f"{name}.png", 3, CFG,
+                                  mesh)
+    shutil.copytree(raw / S, pristine / S)
+    shutil.copytree(pristine, src)
+    rot, full = "lego-interaction_rotation", "lego-interaction_full"
+    json_edit(setter("sequence", "occlusion_h_75"))(src / rot / SJ)
+    vicon_cell("Trajectories", 3, 4, "inf")(src / full / VC)
     cfg = yaml.safe_load((ROOT / "config/tiny.yaml").read_text())
     cfg["capture"]["source"] = str(src)
+    cfg["capture"]["scenarios"] = ["interaction"]
     (wd / "real.yaml").write_text(yaml.safe_dump(cfg))
-    proc = run_snakemake([f"results/ingest/{O}.json", "--cores", "1", "--configfile", "real.yaml"], cwd=wd, check=False)
-    assert proc.returncode != 0 and not (wd / f"results/ingest/{O}.json").exists()
-    log = (wd / f"logs/ingest/{O}.log").read_text()
-    assert f"{src / O / SJ}: key 'sequence': 'occlusion_h_75' does not match the folder name" in log
-    run_snakemake([f"results/ingest/{S}.json", "--cores", "1", "--configfile", "real.yaml"], cwd=wd)
-    clean = capture.ingest_session(src / "clean" / S, tmp_path / "clean.json")
-    assert json.loads((wd / f"results/ingest/{S}.json").read_text()) == clean
-    vicon_cell("Trajectories", 3, 4, "inf")(src / S / VC)
-    (wd / f"results/ingest/{S}.json").unlink()
+    batch = [f"results/ingest/{n}.json" for n in others + [S]]
     proc = run_snakemake([f"results/ingest/{S}.json", "--cores", "1", "--configfile", "real.yaml"], cwd=wd, check=False)
-    assert proc.returncode != 0 and not (wd / f"results/ingest/{S}.json").exists()
-    assert f"{src / S / VC}, line" in (wd / f"logs/ingest/{S}.log").read_text()
+    assert proc.returncode != 0 and not any((wd / f).exists() for f in batch)
+    log = (wd / "logs/ingest/lego.log").read_text()
+    assert "2 of 5 sessions failed their checks" in log
+    assert f"{src / rot / SJ}: key 'sequence': 'occlusion_h_75' does not match the folder name" in log
+    assert f"{src / full / VC}, line" in log
+    for name in (rot, full):
+        shutil.rmtree(src / name)
+        shutil.copytree(pristine / name, src / name)
+    bom_crlf(src / S / KC)
+    run_snakemake([f"results/ingest/{S}.json", "--cores", "1", "--configfile", "real.yaml"], cwd=wd)
+    assert all((wd / f).is_file() for f in batch)
+    clean = capture.ingest_session(pristine / S, tmp_path / "clean.json")
+    assert json.loads((wd / f"results/ingest/{S}.json").read_text()) == clean
     cfg["evaluate"] = {**cfg.get("evaluate", {}), "reset_every": 0}
     (wd / "bad.yaml").write_text(yaml.safe_dump(cfg))
     proc = run_snakemake(["-n", "--configfile", "bad.yaml"], cwd=wd, check=False)

@@ -27,11 +27,11 @@ def test_dry_run_default_and_paper(workdir):
     assert paper["prepare_object"] == 44  # 11 benchmark + 33 other objects
     # the simulator: one job for the rig's 7 calibration sessions (4 pivot corners, checkerboard,
     # depth target, empty rig), one per object for its 28 (objcal + 27 sequences); every session
-    # but the empty rig's is ingested
-    assert default["simulate_calibration_sessions"] == paper["simulate_calibration_sessions"] == 1
-    assert default["simulate_object_sessions"] == 3 and paper["simulate_object_sessions"] == 11
-    assert default["ingest_session"] == 6 + 3 * 28 and paper["ingest_session"] == 6 + 11 * 28
-    assert default["ground_truth_sequence"] == 3 * 27 and paper["ground_truth_sequence"] == 11 * 27
+    # but the empty rig's is ingested, in the same batches; one ground-truth job per object
+    for rule, n_default, n_paper in [("simulate_calibration_sessions", 1, 1), ("simulate_object_sessions", 3, 11),
+                                     ("ingest_calibration_sessions", 1, 1), ("ingest_object_sessions", 3, 11),
+                                     ("ground_truth_object", 3, 11), ("package_sequence", 3 * 27, 11 * 27)]:
+        assert (default[rule], paper[rule]) == (n_default, n_paper), rule
     assert default["object_calibration"] == 3 and default["accuracy_report"] == 1
     # training: 9 objects at the default setting, 3 sweep settings of dragon, 3 baseline sets;
     # 3 specific + multi + 3 leave-one-out (fine-tuned) + 3 sweep + 3 Garon & Lalonde 2017 models;
@@ -95,8 +95,14 @@ def test_tiny_capture_chain(tiny_run):
     assert (raw / "lego-occlusion_h_75/kinect/depth/000000.png").is_file()
     assert (workdir / "resources/truth/lego-occlusion_h_75/truth.json").is_file()
     assert (workdir / "results/simulate/contact_sheets/calib_checkerboard.png").is_file()
-    # the simulator's jobs: the rig's calibration sessions, and each object's sessions
-    assert (workdir / "benchmarks/simulate/calibration.tsv").is_file() and (workdir / "benchmarks/simulate/lego.tsv").is_file()
+    # the simulator's, the ingest's and the ground truth's jobs are batches: the rig's calibration
+    # sessions, and each object's sessions
+    for stage in ("simulate", "ingest"):
+        assert (workdir / f"benchmarks/{stage}/calibration.tsv").is_file(), stage
+    for stage in ("simulate", "ingest", "ground_truth"):
+        assert (workdir / f"benchmarks/{stage}/lego.tsv").is_file(), stage
+    ingest_log = (workdir / "logs/ingest/lego.log").read_text()
+    assert all(f"raw/{s}: " in ingest_log for s in sessions if s.startswith("lego-"))
     assert not any(p.name.startswith(".") for p in raw.iterdir())  # no temporary leftovers
     assert (workdir / "results/calibration/objects/lego_overlay.png").is_file()
     assert len(list((workdir / "results/ground_truth/lego").glob("*.parquet"))) == 27

@@ -11,15 +11,13 @@ retries: 1
 printshellcmds: true
 # without slurmdbd (no sacct), poll with squeue
 slurm-status-command: squeue
-# a sequence's three short steps after the simulator (checking its logs, ground truth, marker
-# removal and packaging: seconds each) go to SLURM as one job, run one after the other on one CPU;
-# a local run ignores groups
+# packaging (marker removal and the zarr store: tens of seconds a sequence) goes to SLURM nine
+# sequences to a job, one after the other on one CPU: 33 submissions instead of 297 at the paper's
+# scale (ingest and ground truth are already one job per object); a local run ignores groups
 groups:
-  - ingest_session=sequence
-  - ground_truth_sequence=sequence
-  - package_sequence=sequence
+  - package_sequence=package
 group-components:
-  - sequence=1
+  - package=9
 default-resources:
   mem_mb: 2000
   runtime: 30

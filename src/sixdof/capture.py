@@ -110,6 +110,28 @@ def ingest_session(session_dir, out_json) -> dict:
     return summary
 
 
+def ingest_sessions(session_dirs, out_jsons, log=None) -> list:
+    """The Snakemake job of a batch of sessions (one object's, or the rig's calibration
+    sessions): :func:`ingest_session` for each, ``out_jsons[k]`` the summary of
+    ``session_dirs[k]``. Every session is checked even after one fails, and the error raised
+    then names each damaged session's file and what is wrong with it, so one run lists all of a
+    recording's faults (Snakemake then removes the batch's outputs). Returns the summaries."""
+    if len(session_dirs) != len(out_jsons):
+        raise ValueError(f"{len(session_dirs)} sessions but {len(out_jsons)} summary outputs")
+    summaries, faults = [], []
+    for d, out in zip(session_dirs, out_jsons):
+        try:
+            summaries.append(ingest_session(d, out))
+        except ValueError as exc:  # the format errors (vicon, kinect, calibration) are ValueErrors
+            faults.append(str(exc))
+            continue
+        if log is not None:
+            log.info("%s: %s", d, summaries[-1])
+    if faults:
+        raise ValueError(f"{len(faults)} of {len(out_jsons)} sessions failed their checks:\n" + "\n".join(faults))
+    return summaries
+
+
 # -------------------------------------------------------------------------------- pivot
 def pivot_calibration(pivot_dirs, out_json) -> dict:
     """Per pivot session: probe-marker positions in the (static) board frame, a robust sphere fit

@@ -57,3 +57,19 @@ def ground_truth(session_dir, kinect_json, sync_json, objcal_json, out_path, max
     with atomic.atomic_path(out_path) as tmp:
         df.to_parquet(tmp, index=False)
     return {"frames": int(len(t)), "valid": int(valid.sum())}
+
+
+def ground_truth_job(session_dirs, kinect_json, sync_json, objcal_json, out_paths, max_gap_frames: int = 2,
+                     smooth_ms: float = 0.0, smooth_order: int = 2, log=None) -> list:
+    """The Snakemake job of one object's sequences: :func:`ground_truth` for each,
+    ``out_paths[k]`` the table of ``session_dirs[k]`` (each written atomically), in one process
+    instead of one per sequence. Returns the per-sequence summaries."""
+    if len(session_dirs) != len(out_paths):
+        raise ValueError(f"{len(session_dirs)} sequences but {len(out_paths)} ground-truth outputs")
+    out = []
+    for d, path in zip(session_dirs, out_paths):
+        out.append(ground_truth(d, kinect_json, sync_json, objcal_json, path, max_gap_frames, smooth_ms=smooth_ms,
+                                smooth_order=smooth_order))
+        if log is not None:
+            log.info("%s: %s", d, out[-1])
+    return out

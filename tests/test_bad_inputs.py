@@ -293,6 +293,24 @@ def test_raw_session_case(case, raw, tmp_path):
     assert not out.exists() and not list(tmp_path.glob(".ingest.json*"))
 
 
+def test_a_batch_names_every_damaged_session(raw, tmp_path):
+    """:func:`sixdof.capture.ingest_sessions` checks every session of a batch after one fails:
+    its error names each damaged session's file; the good sessions' summaries are those of
+    :func:`sixdof.capture.ingest_session` (Snakemake removes a failed job's outputs)."""
+    for session in SESSIONS:
+        shutil.copytree(raw / session, tmp_path / session)
+    json_edit(setter("sequence", "occlusion_h_75"))(tmp_path / S / SJ)
+    vicon_cell("Trajectories", 3, 4, "inf")(tmp_path / P / VC)
+    outs = [tmp_path / f"{s}.json" for s in SESSIONS]
+    with pytest.raises(ValueError, match="2 of 3 sessions failed their checks") as exc:
+        capture.ingest_sessions([tmp_path / s for s in SESSIONS], outs)
+    assert f"{tmp_path / S / SJ}: key 'sequence'" in str(exc.value) and f"{tmp_path / P / VC}, line" in str(exc.value)
+    assert not outs[0].exists() and not outs[2].exists()
+    assert json.loads(outs[1].read_text()) == capture.ingest_session(raw / O, tmp_path / "alone.json")
+    with pytest.raises(ValueError, match="3 sessions but 2 summary outputs"):
+        capture.ingest_sessions([tmp_path / s for s in SESSIONS], outs[:2])
+
+
 def test_vicon_lost_frame_row_is_a_gap(raw, tmp_path):
     """A lost Vicon frame (a row of blank cells) reads as a gap of every subject on that frame."""
     d = tmp_path / S

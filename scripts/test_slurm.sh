@@ -37,9 +37,10 @@ t2=$(date +%s)
 
 submitted=$(grep -c "Job .* has been submitted with SLURM jobid" "$WORK/slurm/run.log" || true)
 [ "$submitted" -gt 0 ] || { echo "test_slurm: no job went through SLURM"; exit 1; }
-# the profile's groups: nine sequences' packaging as one SLURM job
-grouped=$(grep -c "Group job package" "$WORK/slurm/run.log" || true)
-[ "$grouped" -gt 0 ] || { echo "test_slurm: no packaging group job (profiles/slurm groups:)"; exit 1; }
+# the batches: one SLURM job for an object's ingest and one for its ground truth, not one per session
+for rule in ingest_object_sessions ground_truth_object; do
+  grep -q "rule_${rule}/" "$WORK/slurm/run.log" || { echo "test_slurm: no $rule job went through SLURM"; exit 1; }
+done
 status=0
 for f in table3.csv table3.md table2.csv; do
   if cmp -s "$WORK/local/results/tables/$f" "$WORK/slurm/results/tables/$f"; then
@@ -52,5 +53,5 @@ for f in table3.csv table3.md table2.csv; do
 done
 (cd "$WORK/slurm" && snakemake -n --configfile $CFG 2>&1 | grep -q "Nothing to be done") \
   || { echo "test_slurm: the SLURM run left work to do"; status=1; }
-echo "test_slurm: SLURM run $((t1 - t0)) s, both done after $((t2 - t0)) s, $submitted jobs submitted to SLURM ($grouped packaging group jobs)"
+echo "test_slurm: SLURM run $((t1 - t0)) s, both done after $((t2 - t0)) s, $submitted jobs submitted to SLURM"
 exit $status

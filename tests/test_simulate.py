@@ -191,7 +191,8 @@ def test_a_batch_of_sessions_writes_what_each_session_alone_writes(sim, tmp_path
     opposite to the fixture's, so that nothing one session leaves in the renderer reaches the next."""
     names = ["calib_pivot_0", "lego-stability_near_1", "lego-interaction_hard"]
     out = tmp_path / "batch"
-    summaries = simulate.run_sessions_job(names, [data_dir / "objects/lego/model.ply"], [out / "raw" / n for n in names],
+    # the mesh as Snakemake passes one input file: a path alone, not a list
+    summaries = simulate.run_sessions_job(names, data_dir / "objects/lego/model.ply", [out / "raw" / n for n in names],
                                           [out / "truth" / n for n in names], [out / f"{n}.png" for n in names], 7, CFG)
     assert len(summaries) == 3
     for n in names:

@@ -1,11 +1,10 @@
 from sixdof.runlog import log_to
 from sixdof.simulate import run_sessions_job
 
-meshes = snakemake.input.get("meshes", [])  # the object's mesh file; none for the calibration sessions
 with log_to(snakemake.log[0]) as log:
     run_sessions_job(
         snakemake.params.sessions,
-        [meshes] if isinstance(meshes, str) else list(meshes),
+        snakemake.input.get("meshes", []),  # the object's mesh file; none for the calibration sessions
         snakemake.output.raw,
         snakemake.output.truth,
         snakemake.output.contact,

@@ -11,13 +11,10 @@ retries: 1
 printshellcmds: true
 # without slurmdbd (no sacct), poll with squeue
 slurm-status-command: squeue
-# packaging (marker removal and the zarr store: tens of seconds a sequence) goes to SLURM nine
-# sequences to a job, one after the other on one CPU: 33 submissions instead of 297 at the paper's
-# scale (ingest and ground truth are already one job per object); a local run ignores groups
-groups:
-  - package_sequence=package
-group-components:
-  - package=9
+# no groups: the short per-session steps are already one job per batch (the simulator, ingest and
+# ground truth: the rig's calibration sessions, and each object's sessions). A group of packaging
+# jobs would ask SLURM for the CPUs and memory of all its jobs at once (Snakemake sums the
+# resources of a group's independent jobs), which a small node never grants
 default-resources:
   mem_mb: 2000
   runtime: 30

@@ -224,7 +224,9 @@ def looped_model(wildcards):
 
 
 def sequence_stores(wildcards):
-    return expand("results/sequences/{object}/{sequence}.zarr", object=wildcards.object, sequence=SEQUENCES)
+    """The sequence stores of one object (a comprehension: Snakemake's expand costs 1 ms a call
+    when the DAG is built)."""
+    return [f"results/sequences/{wildcards.object}/{s}.zarr" for s in SEQUENCES]
 
 
 def external_csvs(wildcards):

@@ -1102,9 +1102,9 @@ def run_sessions_job(sessions, mesh_paths, raw_dirs, truth_dirs, contact_sheets,
     are the same: measured on six of dog's sessions, 38.0 s in one process against 58.2 s in six,
     byte-identical folders (docs/raw_formats.md). That needs a draw order that does not depend on
     the process's history (:func:`sixdof.render._deterministic_draw_order`): without it, lego's
-    ``occlusion_h_45`` differed in one pixel of every colour frame in the whole default batch. ``mesh_paths``: the mesh of the batch's object
-    (empty for the calibration sessions; one path alone is taken as that list). Returns the
-    sessions' summaries."""
+    ``occlusion_h_45`` differed in one pixel of every colour frame in the whole default batch.
+    ``mesh_paths``: the mesh of the batch's object (empty for the calibration sessions; one path
+    alone is taken as that list). Returns the sessions' summaries."""
     mesh_paths = [mesh_paths] if isinstance(mesh_paths, (str, os.PathLike)) else list(mesh_paths)
     n = len(sessions)
     if not (len(raw_dirs) == len(truth_dirs) == len(contact_sheets) == n):

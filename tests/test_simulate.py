@@ -353,3 +353,61 @@ def test_the_object_sits_off_the_turntables_axis(data_dir):
     assert 0 < np.linalg.norm(o) <= 0.04
     with pytest.raises(ValueError, match="turntable_offset_mm"):
         simulate.turntable_offset(mesh, np.eye(3), rng, (0.04, 0.02))
+
+
+def test_occluder_edge_known_answers():
+    """The panel's edge at pct % of the points' extent across it, in x/z (from the left) or in y/z
+    (from the bottom, +y down); bad arguments are refused."""
+    pts = np.array([[-0.1, -0.05, 1.0], [0.1, 0.05, 1.0], [0.3, 0.25, 2.0]])  # x/z in [-0.1, 0.15], y/z in [-0.05, 0.125]
+    assert simulate.occluder_edge(pts, 0, "h") == pytest.approx(-0.1)
+    assert simulate.occluder_edge(pts, 40, "h") == pytest.approx(-0.1 + 0.4 * 0.25)
+    assert simulate.occluder_edge(pts, 100, "h") == pytest.approx(0.15)
+    assert simulate.occluder_edge(pts, 0, "v") == pytest.approx(0.125)
+    assert simulate.occluder_edge(pts, 75, "v") == pytest.approx(0.125 - 0.75 * 0.175)
+    for args in ((pts, 30, "d"), (pts, 120, "h"), (pts * [1, 1, -1], 30, "h"), (np.zeros((0, 3)), 30, "v")):
+        with pytest.raises(ValueError):
+            simulate.occluder_edge(*args)
+
+
+def test_hidden_share_counts_what_lies_in_front():
+    obj = np.zeros((4, 4))
+    obj[1:3, 1:3] = 1.0                        # the object: 4 pixels at 1 m
+    scene = np.where(obj > 0, obj, 2.0)
+    scene[1, 1] = 0.6                          # one hidden by something in front
+    scene[1, 2] = 0.998                        # within the tolerance: the object itself
+    scene[2, 2] = 0.0                          # no depth there: not counted as hidden
+    assert simulate.hidden_share(obj, scene) == pytest.approx(0.25)
+    assert np.isnan(simulate.hidden_share(np.zeros((4, 4)), scene))
+
+
+@pytest.mark.parametrize("orientation", ["h", "v"])
+def test_the_panel_hides_its_percentage_of_the_object(orientation, data_dir):
+    """The occlusion scenario's panel, as posed in the scene, covers the nominal percentage of the
+    object's extent across its edge, over the whole recording. Checked apart from the edge's own
+    formula: each object point's line of sight is intersected with the panel's rectangle (its
+    world pose and size), and the covered points' extent is compared with the percentage."""
+    mesh = meshes.load_mesh(data_dir / "objects/lego/model.ply")
+    rig = simulate.make_rig(3, (320, 180))
+    body = simulate.make_object_body("lego", mesh, 3)
+    pw, ph = simulate.scene.PANEL_SIZE_M
+    covered_share = []
+    for pct in (15, 45, 75):
+        spec = plan.parse_session(f"lego-occlusion_{orientation}_{pct}")
+        m = simulate.SessionMotion(spec, rig, body, np.random.default_rng(pct),
+                                   {"occlusion": 1.0, "turntable_deg_s": 40.0, "turntable_offset_mm": [20.0, 40.0]})
+        t = np.linspace(0.0, 1.0, 11)
+        P = m.poses(t)
+        T_w2c = g.inverse(P["knt"][0])
+        T_c2pan = g.inverse(T_w2c @ P["panel"][0])
+        pts = np.concatenate([g.transform_points(T_w2c @ P["obj"][i], mesh.vertices[::7]) for i in range(len(t))])
+        # the line of sight s * p (s in (0, 1)) meets the panel's plane (z_pan = 0 in its frame)
+        o, d = T_c2pan[:3, 3], T_c2pan[:3, :3] @ pts.T
+        s = -o[2] / d[2]
+        hit = o[None] + (s[:, None] * d.T)
+        covered = (s > 0) & (s < 1) & (np.abs(hit[:, 0]) <= pw / 2) & (np.abs(hit[:, 1]) <= ph / 2)
+        u = pts[:, 0 if orientation == "h" else 1] / pts[:, 2]
+        share = (u[covered].max() - u.min()) / np.ptp(u) if orientation == "h" else (u.max() - u[covered].min()) / np.ptp(u)
+        assert share == pytest.approx(pct / 100, abs=0.02), (pct, share)
+        assert not covered[u == (u.max() if orientation == "h" else u.min())].any()  # the far side stays in view
+        covered_share.append(covered.mean())
+    assert covered_share == sorted(covered_share)

@@ -260,6 +260,24 @@ def test_truncated_depth_residual_known_answer():
     assert np.isinf(truncated_depth_residual(obs, ren, mask, 0.02, min_pixels=3)[0])
 
 
+def test_best_step_keeps_the_estimate_where_the_depth_says_nothing():
+    """The depth check's choice: the candidate of the lowest cost, and where the costs tie (every
+    candidate hidden behind an occluder: all count the truncation) the smaller step, not the
+    network's step, which such an observation does not support."""
+    from sixdof.trackers.render_compare import STEPS, best_step
+
+    ren = np.full((3, 4, 4), 1.0)
+    mask = np.ones((3, 4, 4), bool)
+    hidden = np.full((4, 4), 0.7)              # a panel 30 cm in front of every candidate
+    assert STEPS[best_step(hidden, ren, mask, 0.02)] == "none"
+    fits = ren.copy()
+    fits[0] = 1.004                            # only the full step's render fits a visible object at 1.004 m
+    obs = np.full((4, 4), 1.004)
+    assert STEPS[best_step(obs, fits, mask, 0.02)] == "full"
+    fits[1] = 1.004                            # the full and the half step fit alike: the half step
+    assert STEPS[best_step(obs, fits, mask, 0.02)] == "half"
+
+
 @pytest.fixture(scope="module")
 def dog_pairs(data_dir, tmp_path_factory):
     """A pair store of dog at the Tan et al. forest's default sampling (uniform, 20 mm, 10 deg),

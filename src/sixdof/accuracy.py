@@ -56,7 +56,16 @@ def accuracy_report(truth_root, sync_json, kinect_json, pivot_json, depth_json, 
         t_mm, r_deg = pose_errors(np.array(_j(p)["T_obj_to_objm"]), np.array(tr["T_obj_to_objm"]))
         add("object calibration error", obj, t_mm, "mm", TARGETS["object_mm"])
         add("object calibration error", obj, r_deg, "deg", TARGETS["object_deg"])
-    per_scenario = {}
+    per_scenario, hidden = {}, {}
+    for obj, seq in gt_tables:
+        sp = parse_sequence(seq)
+        if sp["scenario"] == "occlusion":  # the share of the object the panel hides, as simulated
+            share = _j(truth_root / f"{obj}-{seq}" / "truth.json").get("hidden_share_median")
+            if share is not None:
+                hidden.setdefault(sp["params"]["occlusion_percent"], []).append(share)
+    for pct in sorted(hidden):
+        add("occlusion: object pixels hidden, median over sequences", f"{pct} % nominal",
+            100.0 * np.median(hidden[pct]), "%")
     for (obj, seq), p in gt_tables.items():
         _, _, est, valid = read_poses(p)
         true = np.load(truth_root / f"{obj}-{seq}" / "frames.npz")["T_obj_to_knt"]

@@ -103,7 +103,7 @@ def checked_steps(r, key: str, prev, new, crops, depth_b_m, truncation_m: float)
     """The tracker's depth check (:meth:`sixdof.trackers.render_compare.DeepTracker.checked_step`)
     on n pairs at once: per pair, of ``new`` (n, 4, 4), the mean pose of ``prev`` and ``new`` and
     ``prev``, the pose whose depth render in the pair's crop fits ``depth_b_m`` (n, S, S), metres, 0
-    missing) best; a tie goes to the larger step."""
+    missing) best; a tie goes to the smaller step."""
     from .trackers.render_compare import best_step, step_candidates
 
     cand = np.stack([step_candidates(a, b) for a, b in zip(prev, new)])  # (n, 3, 4, 4)

@@ -116,7 +116,10 @@ def turntable() -> trimesh.Trimesh:
     return disc
 
 
-def panel(width_m: float = 0.6, height_m: float = 0.7, seed: int = 5) -> list:
+PANEL_SIZE_M = (0.6, 0.7)  # the occluder panel: width, height (m)
+
+
+def panel(width_m: float = PANEL_SIZE_M[0], height_m: float = PANEL_SIZE_M[1], seed: int = 5) -> list:
     """The occluder: a 2 cm thick board with a painted, slightly mottled face towards the
     camera; frame: centre of the board, x along width, y along height, z along thickness (the
     face at z = -0.01 m faces -z)."""

@@ -251,6 +251,33 @@ def turntable_offset(mesh, R_rest, rng, range_m, radius_m: float = scene.TURNTAB
     return r * u
 
 
+def occluder_edge(points_cam_m, percent: float, orientation: str) -> float:
+    r"""Where the occlusion scenario's panel puts its edge so that it hides ``percent`` % of the
+    object's extent across that edge: the edge's normalised image coordinate :math:`e` (its camera
+    coordinate over depth, at every depth of the panel's plane), from the object's surface points
+    ``points_cam_m`` (N, 3) in the colour camera frame (m; z forward, x right, y down), those of
+    every pose of the recording stacked. With the points' extent :math:`[a, b]` in :math:`x/z`
+    (``orientation`` ``"h"``: the panel enters from the left, hiding :math:`x/z < e`) or in
+    :math:`y/z` (``"v"``: it rises from the bottom, hiding :math:`y/z > e`),
+
+    .. math:: e_h = a + p\,(b - a), \qquad e_v = b - p\,(b - a), \qquad p = \text{percent} / 100.
+
+    The paper computes the amount of occlusion on the object's largest dimension; here the
+    dimension is the one the panel's edge sweeps across, as seen from the camera, so that a long
+    object turned end-on is not hidden entirely at 75 % (the object's extent over the whole
+    recording: a turning object's varies from frame to frame behind a static panel)."""
+    pts = np.asarray(points_cam_m, dtype=np.float64)
+    if orientation not in ("h", "v"):
+        raise ValueError(f"occluder orientation {orientation!r}: need 'h' or 'v'")
+    if not 0.0 <= percent <= 100.0:
+        raise ValueError(f"occlusion percent {percent}: need 0..100")
+    if len(pts) == 0 or np.any(pts[:, 2] <= 0):
+        raise ValueError("occluder_edge: need points in front of the camera (z > 0)")
+    u = pts[:, 0 if orientation == "h" else 1] / pts[:, 2]
+    a, b, q = float(u.min()), float(u.max()), float(percent) / 100.0
+    return a + q * (b - a) if orientation == "h" else b - q * (b - a)
+
+
 class SessionMotion:
     """Poses of every body of a session as functions of physical time (relative to its start).
 
@@ -388,29 +415,26 @@ class SessionMotion:
                                                   mm_to_m(np.asarray(d.get("turntable_offset_mm", (20.0, 40.0)))))
             self.omega = np.deg2rad(d.get("turntable_deg_s", 40.0)) * rng.choice([-1, 1])
             self.yaw0 = rng.uniform(0, 2 * np.pi)
-            centre = top + [0, 0, float((mesh.vertices @ self.T_rest[:3, :3].T)[:, 2].max() / 2)]
+            v_rest = mesh.vertices @ self.T_rest[:3, :3].T
+            centre = top + [0, 0, float(np.ptp(v_rest[:, 2]) / 2)]  # mid-height of the object resting on top
             el = np.deg2rad(15)
             eye = centre + p["distance_m"] * np.array([0.0, -np.cos(el), np.sin(el)])
             K = look_at(eye, centre)
             self.static["knt"] = K
             pct = p["occlusion_percent"]
             if pct > 0:
-                # the percentage of the object's extent across the panel's edge: its height for a
-                # vertical occlusion (constant on the turntable), its largest horizontal extent
-                # over a turn for a horizontal one
-                v_rest = mesh.vertices @ self.T_rest[:3, :3].T
-                if p["orientation"] == "h":
-                    w = 2.0 * float(np.linalg.norm(v_rest[:, :2], axis=1).max())
-                else:
-                    w = float(np.ptp(v_rest[:, 2]))
-                z_obj = p["distance_m"]
-                z_pan = z_obj - 0.3
-                pw, ph = 0.6, 0.7
+                # the panel covers pct % of the object's extent across its edge, as the camera
+                # sees the object over the recording (occluder_edge), 0.3 m in front of it
+                z_pan = p["distance_m"] - 0.3
+                pw, ph = scene.PANEL_SIZE_M
+                t = np.linspace(self.windows[0][0], self.windows[-1][1], 25)
+                T_obj_to_cam = compose(np.repeat(inverse(K)[None], len(t), 0), self.poses(t)["obj"])
+                pts = mesh.vertices[:: max(1, len(mesh.vertices) // 4000)]
+                cam = np.concatenate([transform_points(T, pts) for T in T_obj_to_cam])
+                edge = occluder_edge(cam, pct, p["orientation"]) * z_pan
                 if p["orientation"] == "h":   # enters from the left of the image
-                    edge = (-w / 2 + pct / 100 * w) * z_pan / z_obj
                     local = [edge - pw / 2, 0.0, z_pan]
                 else:                          # enters from the bottom of the image (camera +y)
-                    edge = (w / 2 - pct / 100 * w) * z_pan / z_obj
                     local = [0.0, edge + ph / 2, z_pan]
                 self.static["panel"] = compose(K, make_pose(np.eye(3), local))
             self._add_clutter([(top[:2], top[:2] + 1.5 * (eye - top)[:2], 0.3)])
@@ -852,6 +876,8 @@ def simulate_session(name: str, raw_dir, truth_dir, contact_sheet, seed: int, cf
                                             mm_to_m(cfg["marker_diameter_mm"]) / 2))
             if spec["kind"] == "sequence":
                 truth["motion"] = motion_stats(motion, t_color, fps)
+                if "hidden_share_median" in summary:  # of the object's pixels, in the depth camera
+                    truth["hidden_share_median"] = summary["hidden_share_median"]
             truth["n_frames"] = summary["kinect_frames"]
         atomic.write_json(raw_tmp / "session.json", session_info)
         atomic.write_json(truth_tmp / "truth.json", truth)
@@ -985,6 +1011,7 @@ def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, 
     mk = motion.mesh_keys
     exposure_s, integration_s = ms_to_s(s["color_exposure_ms"]), ms_to_s(s["depth_integration_ms"])
     blur_samples = []
+    hidden = np.full(n, np.nan)
     for i in range(n):
         T_w2c = inverse(Pc["knt"][i])
         # motion blur: the average of the image over the exposure, centred on the capture time
@@ -1003,7 +1030,10 @@ def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, 
         writes.append(pool.submit(kinect.write_color, kinect.frame_path(raw, "color", i), col))
         T_w2d = inverse(T_dpt_to_knt) @ inverse(Pd["knt"][i])
         objs_d = [o for o in _render_list(Pd, i, T_w2d, key, mk) if not o[1].endswith("markers")]
-        z_clean = sensor.distort(depth_cam.render(objs_d)[1])
+        z_scene = depth_cam.render(objs_d)[1]
+        z_clean = sensor.distort(z_scene)
+        if body is not None and motion.spec["kind"] == "sequence":
+            hidden[i] = hidden_share(r.render([(key, T_w2d @ Pd["obj"][i])], sensor.pinhole, rgb=False).depth, z_scene)
         # time-of-flight: the phase images of one depth frame span the integration time; where a
         # moving edge passes during it they mix two surfaces (see DepthSensor._sense)
         z_span = None
@@ -1033,13 +1063,26 @@ def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, 
         with open(tmp, "wb") as fh:
             np.savez_compressed(fh, t_color_phys_s=t_color + motion.t_start, t_depth_phys_s=t_depth + motion.t_start,
                                 T_obj_to_knt=gt_color, T_obj_to_dpt=gt_depth,
-                                T_knt_to_vcn=Pc["knt"], marker_patches=patches,
+                                T_knt_to_vcn=Pc["knt"], marker_patches=patches, hidden_share=hidden,
                                 marker_patch_columns=np.array(["frame", "marker", "v", "u", "clean_mm", "raw_mm",
                                                                "mixed"]))
     _contact_sheet(contact_sheet, sheet_color, sheet_depth)
-    return {"kinect_frames": n, "marker_patch_pixels": int(len(patches)),
+    out = {"hidden_share_median": float(np.nanmedian(hidden))} if np.isfinite(hidden).any() else {}
+    return {**out, "kinect_frames": n, "marker_patch_pixels": int(len(patches)),
             "blurred_frames": int(np.sum(np.array(blur_samples) > 1)),
             "max_blur_samples": int(max(blur_samples, default=1))}
+
+
+def hidden_share(object_depth_m, scene_depth_m, tolerance_m: float = 0.005) -> float:
+    r"""The share of the object's pixels that something in front hides (truth only): of the pixels
+    :math:`u` where the object rendered alone has depth :math:`z_o(u) > 0`, those where the whole
+    scene's depth (object included) :math:`z_s(u)` is nearer, :math:`0 < z_s(u) < z_o(u) - \tau`
+    (``tolerance_m``, m). NaN where the object is not in view."""
+    zo, zs = np.asarray(object_depth_m), np.asarray(scene_depth_m)
+    on = zo > 0
+    if not on.any():
+        return float("nan")
+    return float(np.mean((zs[on] > 0) & (zs[on] < zo[on] - tolerance_m)))
 
 
 def _contact_sheet(path, colors, depths, tile_w=320):

@@ -109,8 +109,11 @@ def step_candidates(pose, new) -> np.ndarray:
 
 def best_step(observed_m, rendered_m, mask, truncation_m: float) -> int:
     """The index (into :data:`STEPS`) of the candidate whose render fits best
-    (:func:`truncated_depth_residual`); a tie goes to the first, the larger step."""
-    return int(np.argmin(truncated_depth_residual(observed_m, rendered_m, mask, truncation_m)))
+    (:func:`truncated_depth_residual`); a tie goes to the smaller step. Costs tie exactly where no
+    pixel of any candidate fits (all count the truncation: the object hidden, as lego behind a
+    panel): the depth says nothing for a step there, so the estimate stays."""
+    c = truncated_depth_residual(observed_m, rendered_m, mask, truncation_m)
+    return int(len(c) - 1 - np.argmin(c[::-1]))
 
 
 class DeepTracker(Tracker):
@@ -130,7 +133,7 @@ class DeepTracker(Tracker):
     step :math:`\bar P(P, P')` (:func:`sixdof.geometry.mean_pose` of the two) and the full step
     :math:`P'`, it keeps the one whose render fits the observation best
     (:func:`truncated_depth_residual`, all three rendered in the window of :math:`P`), a tie going
-    to the larger step. The authors' tracker applies every step (``None``); the check keeps a
+    to the smaller step. The authors' tracker applies every step (``None``); the check keeps a
     step that makes the render fit the observed depth worse out of the estimate (docs/tracking.md,
     "The depth check"). :attr:`steps` counts the steps kept: ``full``, ``half``, ``none``.
 

@@ -411,3 +411,39 @@ def test_the_panel_hides_its_percentage_of_the_object(orientation, data_dir):
         assert not covered[u == (u.max() if orientation == "h" else u.min())].any()  # the far side stays in view
         covered_share.append(covered.mean())
     assert covered_share == sorted(covered_share)
+
+
+def test_the_stability_distractors_hide_part_of_the_object(tmp_path, data_dir):
+    """The occluded stability sequences' "other" object and hand stand in front of the object,
+    where the line of sight passes through them, 0.55 m or more from the camera: the hidden truth's
+    share of the object's pixels hidden (the object rendered alone against the scene) is a part,
+    neither nothing (until 2026-12-22 both stood below the line of sight and hid nothing) nor all."""
+    mesh = {"lego": meshes.load_mesh(data_dir / "objects/lego/model.ply")}
+    others = {o: meshes.load_mesh(data_dir / f"objects/{o}/model.ply")
+              for o in ("ycb_003_cracker_box", "ycb_035_power_drill", "ycb_077_rubiks_cube")}
+    cfg = {**CFG, "durations_s": {**CFG["durations_s"], "stability": 0.1}}
+    for k in (1, 3):
+        name = f"lego-stability_occluded_{k}"
+        out = tmp_path / name
+        summary = simulate.simulate_session(name, out / "raw", out / "truth", out / "c.png", 7, cfg, mesh, others)
+        assert 0.1 <= summary["hidden_share_median"] <= 0.85, (name, summary["hidden_share_median"])
+        truth = json.loads((out / "truth/truth.json").read_text())
+        assert truth["hidden_share_median"] == summary["hidden_share_median"]
+        m = simulate.SessionMotion(plan.parse_session(name), simulate.make_rig(7, (320, 180)),
+                                   simulate.make_object_body("lego", mesh["lego"], 7), np.random.default_rng(k),
+                                   dict(cfg["durations_s"]), others, 2)
+        eye = m.static["knt"][:3, 3]
+        assert "distractor_0" in m.static and "hand_rest" in m.static
+        for body in ("distractor_0", "hand_rest"):
+            assert np.linalg.norm(m.static[body][:3, 3] - eye) >= 0.5
+
+
+def test_sight_fraction_known_answers():
+    """The line from a point 0.1 m high to a camera 0.5 m high passes 0.2 m high at a quarter of
+    the way: an occluder 0.2 m tall stands there at the most; one lower than the point never
+    reaches it; a camera level with the point gives the largest fraction allowed."""
+    target, eye = np.array([0.0, 0.0, 0.1]), np.array([0.0, -0.8, 0.5])
+    assert simulate.sight_fraction(target, eye, 0.2, 0.3) == pytest.approx(0.25)
+    assert simulate.sight_fraction(target, eye, 0.45, 0.3) == pytest.approx(0.3)
+    assert simulate.sight_fraction(target, eye, 0.05, 0.3) is None
+    assert simulate.sight_fraction(target, [0.0, -0.8, 0.1], 0.15, 0.3) == pytest.approx(0.3)

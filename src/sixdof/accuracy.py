@@ -23,6 +23,18 @@ def _j(p):
     return read_json(p)
 
 
+def hidden_scope(sequence: str) -> tuple:
+    """The report's scope of a sequence's hidden share: ``(order, sort key, label)``; stability per
+    configuration, occlusion per nominal percentage, interaction per motion."""
+    sp = parse_sequence(sequence)
+    p = sp["params"]
+    if sp["scenario"] == "stability":
+        return (0, p["kind"], f"stability {p['kind']}")
+    if sp["scenario"] == "occlusion":
+        return (1, p["occlusion_percent"], f"occlusion {p['occlusion_percent']} % nominal")
+    return (2, p["motion"], f"interaction {p['motion']}")
+
+
 def accuracy_report(truth_root, sync_json, kinect_json, pivot_json, depth_json, objcal_jsons: dict,
                     gt_tables: dict, out_csv, out_md) -> pd.DataFrame:
     """``objcal_jsons``: object -> calibration JSON; ``gt_tables``: (object, sequence) -> table."""
@@ -57,15 +69,12 @@ def accuracy_report(truth_root, sync_json, kinect_json, pivot_json, depth_json, 
         add("object calibration error", obj, t_mm, "mm", TARGETS["object_mm"])
         add("object calibration error", obj, r_deg, "deg", TARGETS["object_deg"])
     per_scenario, hidden = {}, {}
-    for obj, seq in gt_tables:
-        sp = parse_sequence(seq)
-        if sp["scenario"] == "occlusion":  # the share of the object the panel hides, as simulated
-            share = _j(truth_root / f"{obj}-{seq}" / "truth.json").get("hidden_share_median")
-            if share is not None:
-                hidden.setdefault(sp["params"]["occlusion_percent"], []).append(share)
-    for pct in sorted(hidden):
-        add("occlusion: object pixels hidden, median over sequences", f"{pct} % nominal",
-            100.0 * np.median(hidden[pct]), "%")
+    for obj, seq in gt_tables:  # the share of the object's pixels something in front hides, as simulated
+        share = _j(truth_root / f"{obj}-{seq}" / "truth.json").get("hidden_share_median")
+        if share is not None:
+            hidden.setdefault(hidden_scope(seq), []).append(share)
+    for scope in sorted(hidden, key=lambda k: (k[0], k[1])):
+        add("object pixels hidden, median over sequences", scope[2], 100.0 * np.median(hidden[scope]), "%")
     for (obj, seq), p in gt_tables.items():
         _, _, est, valid = read_poses(p)
         true = np.load(truth_root / f"{obj}-{seq}" / "frames.npz")["T_obj_to_knt"]

@@ -228,6 +228,25 @@ def _resting_pose(mesh, rng, xy, z_base):
     return make_pose(R, [xy[0], xy[1], z_base - low])
 
 
+def _plan_gap(points_a, points_b) -> float:
+    """The smallest distance (m) between two point sets (N, 2) and (M, 2) in plan."""
+    return float(np.linalg.norm(np.asarray(points_a)[:, None] - np.asarray(points_b)[None], axis=2).min())
+
+
+def sight_fraction(target_m, eye_m, top_z_m: float, largest: float) -> float | None:
+    r"""Where along the line of sight from ``target_m`` (the fraction 0) to the camera at
+    ``eye_m`` (1) an occluder standing on the table, its top at height ``top_z_m`` (world z, m),
+    still reaches the line: the largest :math:`f \le` ``largest`` with
+    :math:`z_t + f (z_e - z_t) \le` ``top_z_m``; None where the occluder is lower than the target
+    point itself. (A camera looking down sees over a short occluder unless it stands close.)"""
+    zt, ze = float(target_m[2]), float(eye_m[2])
+    if top_z_m < zt:
+        return None
+    if ze <= zt:
+        return float(largest)
+    return float(min(largest, (top_z_m - zt) / (ze - zt)))
+
+
 def turntable_offset(mesh, R_rest, rng, range_m, radius_m: float = scene.TURNTABLE_RADIUS_M,
                      rim_m: float = 0.01) -> np.ndarray:
     r"""Where a hand puts an object "in the middle" of the turntable: the (x, y) offset (m) of the
@@ -384,26 +403,49 @@ class SessionMotion:
             if p["distractors"]:
                 # in front of the object, overlapping one side each, 0.55 m or more from the camera
                 # (the Kinect V2 measures no depth closer than 0.5 m): an "other" object standing
-                # on the table and a hand resting on it, fingers towards the object
-                # each hides about a third of the object's width from its side, seen from the camera:
-                # its inner edge lies 0.3 r from the line of sight to the object's centre (r: the
-                # object's half-width across that line), scaled to the occluder's distance
-                r_o = float(np.abs((mesh.vertices @ self.T_obj[:3, :3].T)[:, :2] @ lateral[:2]).max())
-                others = list(self.others.items())
-                if others:
-                    oid, om = others[0]
-                    frac = 0.22
+                # on the table and a hand held still, palm down, fingers towards the object. Each
+                # hides about a third of the object's width from its side, seen from the camera:
+                # its inner edge lies 0.3 r from the line of sight to the object's mid-height point
+                # (r: the object's half-width across that line), scaled to the occluder's
+                # distance, and it stands where that line of sight passes through it
+                # (sight_fraction; before, both stood below the line and hid nothing)
+                v_obj = mesh.vertices @ self.T_obj[:3, :3].T
+                r_o = float(np.abs(v_obj[:, :2] @ lateral[:2]).max())
+                mid = np.array([c[0], c[1], scene.TABLE_TOP_Z_M + float(np.ptp(v_obj[:, 2])) / 2])
+                f_far = 1.0 - 0.55 / float(np.linalg.norm(eye - mid))  # the occluders' largest fraction
+                plan_obj = (v_obj[:: max(1, len(v_obj) // 400), :2] + c[:2])  # the object's points in plan
+                chosen = None
+                for oid, om in list(self.others.items()) * 3:  # each "other" in up to 3 random rest poses
+                    if chosen is not None:
+                        break
                     T_d = _resting_pose(om, rng, (0.0, 0.0), scene.TABLE_TOP_Z_M)
-                    r_d = float(np.abs((om.vertices @ T_d[:3, :3].T)[:, :2] @ lateral[:2]).max())
-                    pos = c + frac * (eye - c) - lateral * (r_d + 0.3 * r_o * (1 - frac))
+                    v_d = om.vertices @ T_d[:3, :3].T
+                    r_d, h_d = float(np.abs(v_d[:, :2] @ lateral[:2]).max()), float(np.ptp(v_d[:, 2]))
+                    # a short occluder hides the object's lower part: the line of sight to the
+                    # object's mid-height, or to half the occluder's height if that is lower
+                    aim = np.array([mid[0], mid[1], min(mid[2], scene.TABLE_TOP_Z_M + 0.5 * h_d)])
+                    f_top = sight_fraction(aim, eye, scene.TABLE_TOP_Z_M + 0.75 * h_d, f_far)
+                    if f_top is None:
+                        continue
+                    # the nearest place to the object, from 0.22 of the way on, where the two
+                    # stand 1 cm apart or more on the table (their surface points, in plan)
+                    plan_d = v_d[:: max(1, len(v_d) // 400), :2]
+                    ok = [f for f in np.linspace(min(0.22, f_top), f_top, 9)
+                          if _plan_gap(plan_obj, plan_d + (aim + f * (eye - aim) - lateral * (r_d + 0.3 * r_o * (1 - f)))[:2]) >= 0.01]
+                    if ok:
+                        chosen = (oid, om, T_d, r_d, ok[0], aim)
+                if chosen is not None:  # the first "other" that reaches the line of sight there
+                    oid, om, T_d, r_d, frac, aim = chosen
+                    self.others = {oid: om, **{k: v for k, v in self.others.items() if k != oid}}
+                    pos = aim + frac * (eye - aim) - lateral * (r_d + 0.3 * r_o * (1 - frac))
                     T_d[:2, 3] += pos[:2]
                     self.static["distractor_0"] = T_d
                     self.mesh_keys["distractor_0"] = [_other_key(oid)]
-                frac, finger_m = 0.3, 0.14  # the fingertips lie 0.14 m from the palm's centre
-                pos = c + frac * (eye - c) + lateral * (finger_m - 0.3 * r_o * (1 - frac))
+                frac, finger_m = min(0.3, f_far), 0.14  # the fingertips lie 0.14 m from the palm's centre
+                pos = mid + frac * (eye - mid) + lateral * (finger_m - 0.3 * r_o * (1 - frac))
                 yaw = np.arctan2(-lateral[1], -lateral[0])  # fingers (+x) across, the forearm out of view
                 R_rest = Rotation.from_euler("ZX", [yaw, np.pi]).as_matrix()  # palm down
-                self.static["hand_rest"] = make_pose(R_rest, [pos[0], pos[1], scene.TABLE_TOP_Z_M + 0.05])
+                self.static["hand_rest"] = make_pose(R_rest, pos)
             to_cam = (eye - c)[:2]
             self._add_clutter([(c[:2], c[:2] + 1.5 * to_cam, 0.12 + 0.5 * float(mesh.extents.max()))],
                               skip=1 if p["distractors"] else 0)

@@ -109,9 +109,9 @@ def step_candidates(pose, new) -> np.ndarray:
 
 def best_step(observed_m, rendered_m, mask, truncation_m: float) -> int:
     """The index (into :data:`STEPS`) of the candidate whose render fits best
-    (:func:`truncated_depth_residual`); a tie goes to the smaller step. Costs tie exactly where no
-    pixel of any candidate fits (all count the truncation: the object hidden, as lego behind a
-    panel): the depth says nothing for a step there, so the estimate stays."""
+    (:func:`truncated_depth_residual`); a tie goes to the smaller step. Costs tie in practice only
+    where no pixel of any candidate fits (all count the truncation: the object hidden, as lego
+    behind a panel): the depth says nothing for a step there, so the estimate stays."""
     c = truncated_depth_residual(observed_m, rendered_m, mask, truncation_m)
     return int(len(c) - 1 - np.argmin(c[::-1]))
 

@@ -73,7 +73,7 @@ def accuracy_report(truth_root, sync_json, kinect_json, pivot_json, depth_json, 
         share = _j(truth_root / f"{obj}-{seq}" / "truth.json").get("hidden_share_median")
         if share is not None:
             hidden.setdefault(hidden_scope(seq), []).append(share)
-    for scope in sorted(hidden, key=lambda k: (k[0], k[1])):
+    for scope in sorted(hidden):
         add("object pixels hidden, median over sequences", scope[2], 100.0 * np.median(hidden[scope]), "%")
     for (obj, seq), p in gt_tables.items():
         _, _, est, valid = read_poses(p)

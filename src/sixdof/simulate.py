@@ -1053,7 +1053,7 @@ def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, 
     mk = motion.mesh_keys
     exposure_s, integration_s = ms_to_s(s["color_exposure_ms"]), ms_to_s(s["depth_integration_ms"])
     blur_samples = []
-    hidden = np.full(n, np.nan)
+    hidden, alone = np.full(n, np.nan), None  # alone: (pose, depth) of the object rendered alone
     for i in range(n):
         T_w2c = inverse(Pc["knt"][i])
         # motion blur: the average of the image over the exposure, centred on the capture time
@@ -1075,7 +1075,10 @@ def _simulate_kinect(raw, truth_dir, contact_sheet, rig, motion, body, t_color, 
         z_scene = depth_cam.render(objs_d)[1]
         z_clean = sensor.distort(z_scene)
         if body is not None and motion.spec["kind"] == "sequence":
-            hidden[i] = hidden_share(r.render([(key, T_w2d @ Pd["obj"][i])], sensor.pinhole, rgb=False).depth, z_scene)
+            T_o2d_i = T_w2d @ Pd["obj"][i]
+            if alone is None or not np.array_equal(alone[0], T_o2d_i):  # a still object: rendered once
+                alone = (T_o2d_i, r.render([(key, T_o2d_i)], sensor.pinhole, rgb=False).depth)
+            hidden[i] = hidden_share(alone[1], z_scene)
         # time-of-flight: the phase images of one depth frame span the integration time; where a
         # moving edge passes during it they mix two surfaces (see DepthSensor._sense)
         z_span = None

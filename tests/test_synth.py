@@ -14,6 +14,7 @@ from sixdof.synth import (
     channel_sums,
     crop_windows,
     decode_labels,
+    depth_normals,
     edge_occluder,
     encode_labels,
     hand_sprite_bank,
@@ -28,6 +29,7 @@ from sixdof.synth import (
     shade,
     sphere_poses,
     stats_from_sums,
+    surface_pixels,
     synthesize,
 )
 
@@ -158,6 +160,62 @@ def test_shading_known_answer():
                   ambient=np.array([0.2, 0.4]), color=np.array([[1, 1, 1.0], [1, 0.9, 0.8]]))
     one = shade(albedo, tilted, other, direction_cam=(0.3, 0.2, 1.0), intensity=3.0, ambient=0.4, color=(1, 0.9, 0.8))
     assert np.array_equal(batch[0], out) and np.array_equal(batch[1], one)
+
+
+def _shade_float64(albedo, n, view, light_dir, intensity, ambient, colour, srgb):
+    """The docstring's model of :func:`shade`, written out per pixel in float64 (a reference)."""
+    from sixdof.render import MATERIAL_ROUGHNESS as r
+
+    l = -np.asarray(light_dir, float) / np.linalg.norm(light_dir)
+    h = (l + view) / np.linalg.norm(l + view)
+    nl, nv = np.clip(n @ l, 0.001, 1), np.clip(abs(n @ view), 0.001, 1)
+    nh, vh = np.clip(n @ h, 0, 1), np.clip(view @ h, 0, 1)
+    F = 0.04 + 0.96 * (1 - vh) ** 5
+    k = (r + 1) ** 2 / 8
+    G = nv / (nv * (1 - k) + k) * nl / (nl * (1 - k) + k)
+    a2 = r ** 4
+    D = a2 / (np.pi * (nh ** 2 * (a2 - 1) + 1) ** 2)
+    spec = F * G * D / (4 * nl * nv + 0.001)
+    x = albedo / 255.0
+    rad = intensity * nl * np.asarray(colour, float)
+    if srgb:
+        b = np.where(x < 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4)
+        c = ambient * b + rad * ((1 - F) * 0.96 / np.pi * b + spec)
+    else:
+        c = x * (ambient + rad * ((1 - F) * 0.96 / np.pi + spec))
+    return np.minimum(np.maximum(c, 0) ** (1 / 2.2), 1) * 255
+
+
+@pytest.mark.parametrize("srgb", [True, False])
+def test_shading_of_tilted_planes_against_a_float64_reference(rng, srgb):
+    """Planes of known normal, seen through per-image crops and lit per image: every surface pixel
+    of the batch within one 8-bit level of the model evaluated pixel by pixel in float64 with the
+    plane's own normal (away from the image border, where the normals are one-sided)."""
+    S, N = 24, 3
+    crops = [Intrinsics(18.0 + 4 * i, 20.0 + 3 * i, 11.5 + i, 12.0 - i, S, S) for i in range(N)]   # wide: rays up to 35 deg
+    normals = [np.array([0.0, 0.0, -1.0]), np.array([0.8, 0.0, -1.0]), np.array([-0.2, 0.5, -1.0])]
+    depth = np.zeros((N, S, S), np.float32)
+    for i, (c, nrm) in enumerate(zip(crops, normals)):   # the plane n . X = n . (0, 0, 0.6)
+        u, v = np.meshgrid(np.arange(S), np.arange(S))
+        ray = np.stack([(u - c.cx) / c.fx, (v - c.cy) / c.fy, np.ones((S, S))], -1)
+        depth[i] = (nrm @ np.array([0, 0, 0.6])) / (ray @ nrm)
+    depth[2, :5, :] = 0.0                                  # a patch of background
+    albedo = rng.integers(0, 256, (N, S, S, 3)).astype(np.uint8)
+    L = {"direction_cam": np.array([[0, 0, 1.0], [0.3, 0.2, 1.0], [-0.5, 0.1, 0.8]]), "intensity": np.array([2.0, 3.0, 1.5]),
+         "ambient": np.array([0.2, 0.4, 0.3]), "color": np.array([[1, 1, 1.0], [1, 0.9, 0.8], [0.9, 1, 0.95]])}
+    out = shade(albedo, depth, crops, srgb=srgb, **L)
+    sp = surface_pixels(depth, crops)
+    assert np.array_equal(shade(albedo, depth, crops, srgb=srgb, surface=sp, **L), out)
+    assert np.array_equal(depth_normals(depth, crops)[sp["fg"]], sp["normals"])
+    assert (out[2, :5] == 0).all() and (out[depth > 0].sum(-1) > 0).any()
+    for i, (c, nrm) in enumerate(zip(crops, normals)):
+        nrm = nrm / np.linalg.norm(nrm)
+        for vv in range(7, S - 2, 3):
+            for uu in range(2, S - 2, 3):
+                view = -np.array([(uu - c.cx) / c.fx, (vv - c.cy) / c.fy, 1.0])
+                ref = _shade_float64(albedo[i, vv, uu].astype(float), nrm, view / np.linalg.norm(view),
+                                     L["direction_cam"][i], L["intensity"][i], L["ambient"][i], L["color"][i], srgb)
+                assert np.abs(out[i, vv, uu] - ref).max() <= 1.0, (i, vv, uu, out[i, vv, uu], ref)
 
 
 @pytest.mark.parametrize("obj", ["dragon", "dog"])   # a textured mesh and a vertex-coloured one

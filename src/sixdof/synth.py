@@ -31,7 +31,7 @@ from scipy.spatial.transform import Rotation
 from . import atomic
 from .camera import Intrinsics, object_crop_window
 from .geometry import apply_pose_change, inverse, look_at, make_pose, mm_to_m
-from .render import Light, select_platform
+from .render import Light, current_renderer, select_platform
 from .sequences import chunk_file_counts
 
 FORMAT = "sixdof-pairs"
@@ -184,26 +184,48 @@ def _pixel_rays(shape, intr):
 
 
 def _max3x3(z):
-    """3 x 3 maximum filter over the last two axes (edges replicated)."""
-    p = np.pad(z, [(0, 0)] * (z.ndim - 2) + [(1, 1), (1, 1)], mode="edge")
-    H, W = z.shape[-2:]
-    return np.max([p[..., i:i + H, j:j + W] for i in range(3) for j in range(3)], axis=0)
+    """3 x 3 maximum filter over the last two axes (edges replicated): a grey-level dilation
+    (exact, so the same as taking the maximum of the nine shifted copies)."""
+    z = np.asarray(z, np.float32)
+    k = np.ones((3, 3), np.uint8)
+    flat = z.reshape((-1,) + z.shape[-2:])
+    out = np.empty_like(flat)
+    for i, img in enumerate(flat):
+        out[i] = cv2.dilate(img, k, borderType=cv2.BORDER_REPLICATE)
+    return out.reshape(z.shape)
 
 
-def depth_normals(depth_m, intr) -> np.ndarray:
+def _gradient(f, axis: int):
+    """:func:`numpy.gradient` of ``f`` along ``axis`` (unit spacing): central differences
+    :math:`(f_{i+1} - f_{i-1}) / 2` inside, one-sided differences at the two ends."""
+    f = np.moveaxis(f, axis, -1)
+    g = np.empty_like(f)
+    g[..., 1:-1] = (f[..., 2:] - f[..., :-2]) / 2.0
+    g[..., 0] = f[..., 1] - f[..., 0]
+    g[..., -1] = f[..., -1] - f[..., -2]
+    return np.moveaxis(g, -1, axis)
+
+
+def depth_normals(depth_m, intr, where=None) -> np.ndarray:
     """Unit surface normals (..., H, W, 3) in the camera frame, facing the camera, from rendered
     z-depth (H, W) or a batch (N, H, W) with one :class:`Intrinsics` per image:
     :math:`n \\propto \\partial_u P \\times \\partial_v P` with
     :math:`P = z\\,((u - c_x)/f_x, (v - c_y)/f_y, 1)`. Background pixels are filled from their
-    neighbours first so that silhouettes keep one-sided differences."""
+    neighbours first so that silhouettes keep one-sided differences. The derivatives are
+    :func:`numpy.gradient`'s, per coordinate plane. ``where`` (a boolean mask of the depth's
+    shape): the normals (K, 3) of those pixels only, in ``np.nonzero`` order."""
     z = np.asarray(depth_m, dtype=np.float32)
     filled = np.where(z > 0, z, _max3x3(z))
     x, y = _pixel_rays(z.shape, intr)
-    P = np.stack([x * filled, y * filled, filled], axis=-1)
-    n = np.cross(np.gradient(P, axis=-2), np.gradient(P, axis=-3))
+    P = (x * filled, y * filled, filled)
+    du = [_gradient(c, -1) for c in P]
+    dv = [_gradient(c, -2) for c in P]
+    if where is not None:
+        P, du, dv = ([c[where] for c in q] for q in (P, du, dv))
+    n = np.stack([du[1] * dv[2] - du[2] * dv[1], du[2] * dv[0] - du[0] * dv[2], du[0] * dv[1] - du[1] * dv[0]], axis=-1)
     norm = np.linalg.norm(n, axis=-1, keepdims=True)
     n = np.where(norm > 0, n / np.maximum(norm, 1e-12), np.array([0.0, 0.0, -1.0], np.float32))
-    flip = np.sum(n * P, axis=-1) > 0          # make them face the camera (n . P < 0)
+    flip = (n[..., 0] * P[0] + n[..., 1] * P[1] + n[..., 2] * P[2]) > 0   # face the camera (n . P < 0)
     n[flip] = -n[flip]
     return n.astype(np.float32)
 
@@ -213,6 +235,12 @@ def srgb_to_linear(x):
     :math:`((x + 0.055) / 1.055)^{2.4}` (as pyrender's shader decodes textures)."""
     x = np.asarray(x, np.float32)
     return np.where(x < 0.04045, x / np.float32(12.92), ((x + np.float32(0.055)) / np.float32(1.055)) ** np.float32(2.4))
+
+
+# 8-bit levels as values in [0, 1], and their sRGB decoding (the same float32 arithmetic as
+# decoding an image, by table look-up)
+_LEVELS = np.arange(256, dtype=np.float32) / np.float32(255.0)
+_SRGB_LINEAR = srgb_to_linear(_LEVELS)
 
 
 def view_directions(depth_m, intr) -> np.ndarray:
@@ -231,6 +259,23 @@ def _dot(a, b):
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
+def surface_pixels(depth_m, intr) -> dict:
+    """The rendered surface's pixels (depth > 0) of one image (H, W) or a batch (N, H, W) with
+    one :class:`Intrinsics` per image, for shading: ``fg`` the mask, ``img`` / ``v`` / ``u`` each
+    pixel's image and row / column (``np.nonzero`` order), ``normals`` (K, 3)
+    (:func:`depth_normals`) and ``view`` (K, 3) (:func:`view_directions`) there. The geometry of
+    image A and image B of a pair, or of a tracker's renders, computed once for every use."""
+    depth_m = np.asarray(depth_m)
+    batch = depth_m.ndim == 3
+    fg = depth_m > 0
+    img, vv, uu = np.nonzero(fg) if batch else (np.zeros(int(fg.sum()), np.intp), *np.nonzero(fg))
+    fx, fy, cx, cy = (k.reshape(-1) for k in _intrinsic_arrays(intr if batch else [intr], 3))
+    ray = np.stack([(uu.astype(np.float32) - cx[img]) / fx[img], (vv.astype(np.float32) - cy[img]) / fy[img],
+                    np.ones(len(img), np.float32)], axis=-1)
+    view = -ray / np.linalg.norm(-ray, axis=-1, keepdims=True)
+    return {"fg": fg, "img": img, "v": vv, "u": uu, "normals": depth_normals(depth_m, intr, where=fg), "view": view}
+
+
 def cos_incidence(depth_m, intr, normals=None) -> np.ndarray:
     """:math:`|n \\cdot v|` per pixel (1 facing the camera, 0 grazing) of rendered z-depth;
     ``normals``: :func:`depth_normals` of it, when already computed."""
@@ -239,7 +284,7 @@ def cos_incidence(depth_m, intr, normals=None) -> np.ndarray:
 
 
 def shade(albedo, depth_m, intr, direction_cam=(0.0, 0.3, 1.0), intensity=3.0, ambient=0.35,
-          color=(1.0, 1.0, 1.0), srgb: bool = True, normals=None) -> np.ndarray:
+          color=(1.0, 1.0, 1.0), srgb: bool = True, surface=None) -> np.ndarray:
     """The lit colour pyrender gives the project's material (:data:`sixdof.render.MATERIAL_ROUGHNESS`,
     a rough dielectric) under one directional light along ``direction_cam`` plus ambient, computed
     from an unlit render (:meth:`sixdof.render.Renderer.render_tiles`).
@@ -259,17 +304,25 @@ def shade(albedo, depth_m, intr, direction_cam=(0.0, 0.3, 1.0), intensity=3.0, a
     pyrender multiplies in after lighting a white base (:math:`c = \\rho\\, c_{b=1}`).
     One image (H, W, 3) or a batch (N, H, W, 3) with per-image intrinsics and, optionally, per-image
     lights (``direction_cam`` (N, 3), ``intensity`` and ``ambient`` (N,), ``color`` (N, 3)).
-    uint8; background pixels stay 0. ``normals``: :func:`depth_normals` of ``depth_m``, when
-    already computed."""
+    uint8; background pixels stay 0 (only the surface's pixels are computed). ``surface``:
+    :func:`surface_pixels` of ``depth_m``, when already computed."""
     from .render import MATERIAL_ROUGHNESS
 
     depth_m = np.asarray(depth_m)
     batch = depth_m.ndim == 3
+    sp = surface_pixels(depth_m, intr) if surface is None else surface
+    fg, img, n, view = sp["fg"], sp["img"], sp["normals"], sp["view"]
+
+    def per_pixel(value, width):
+        """A light parameter, one for all images or one per image, at each lit pixel."""
+        v = np.asarray(value, np.float32)
+        if batch and v.ndim == (2 if width else 1):
+            return v[img]
+        return np.broadcast_to(v, (len(img), 3) if width else (len(img),))
+
     d = np.asarray(direction_cam, dtype=np.float32)
     d = d / np.linalg.norm(d, axis=-1, keepdims=True)
-    n = depth_normals(depth_m, intr) if normals is None else normals
-    view = view_directions(depth_m, intr)
-    l = -(d[:, None, None, :] if (batch and d.ndim == 2) else d)          # towards the light
+    l = -per_pixel(d, True)                                            # towards the light
     h = view + l
     h /= np.maximum(np.sqrt(_dot(h, h)), 1e-12)[..., None]
     nl = np.clip(_dot(n, l), 0.001, 1.0)
@@ -284,26 +337,22 @@ def shade(albedo, depth_m, intr, direction_cam=(0.0, 0.3, 1.0), intensity=3.0, a
     D = a2 / (np.pi * (nh * nh * (a2 - 1.0) + 1.0) ** 2)
     spec = F * G * D / (4.0 * nl * nv + 0.001)
 
-    amb = np.asarray(ambient, np.float32)
-    inten = np.asarray(intensity, np.float32)
-    if batch and amb.ndim == 1:
-        amb = amb[:, None, None]
-    if batch and inten.ndim == 1:
-        inten = inten[:, None, None]
-    col = np.asarray(color, np.float32)
-    if batch and col.ndim == 2:
-        col = col[:, None, None, :]
-    alb = np.asarray(albedo, np.float32) / np.float32(255.0)
+    amb, inten, col = per_pixel(ambient, False), per_pixel(intensity, False), per_pixel(color, True)
+    albedo = np.asarray(albedo)
+    if albedo.dtype == np.uint8:              # 8-bit levels: the decoded values by table look-up
+        alb = (_SRGB_LINEAR if srgb else _LEVELS)[albedo[fg]]
+    else:
+        alb = np.asarray(albedo, np.float32)[fg] / np.float32(255.0)
+        alb = srgb_to_linear(alb) if srgb else alb
     radiance = (inten * nl)[..., None] * col
     if srgb:
-        base = srgb_to_linear(alb)
-        c = amb[..., None] * base + radiance * ((1.0 - F)[..., None] * np.float32(0.96 / np.pi) * base + spec[..., None])
+        c = amb[..., None] * alb + radiance * ((1.0 - F)[..., None] * np.float32(0.96 / np.pi) * alb + spec[..., None])
     else:
         c = alb * (amb[..., None] + radiance * ((1.0 - F) * np.float32(0.96 / np.pi) + spec)[..., None])
-    out = np.minimum(np.maximum(c, 0.0) ** np.float32(1.0 / 2.2), 1.0) * np.float32(255.0)
-    out = np.rint(out)
-    out[depth_m <= 0] = 0
-    return out.astype(np.uint8)
+    lit = np.rint(np.minimum(np.maximum(c, 0.0) ** np.float32(1.0 / 2.2), 1.0) * np.float32(255.0))
+    out = np.zeros(depth_m.shape + (3,), np.uint8)
+    out[fg] = lit.astype(np.uint8)
+    return out
 
 
 def random_lights(rng, n: int) -> dict:
@@ -658,10 +707,11 @@ def make_pairs(renderer, key: str, width_m: float, spec: PairSpec, rng, n: int, 
     srgb = renderer.albedo_is_srgb(key)
     out["rgb_a"], depth_a = rendered_image(alb_a, dep_a, crops, z_c[:, None, None], srgb)
     out["depth_a"] = depth_a.astype(np.float16)
-    n_b = depth_normals(dep_b, crops)
-    rgb_b = shade(alb_b, dep_b, crops, **random_lights(rng, n), srgb=srgb, normals=n_b)
+    surf_b = surface_pixels(dep_b, crops)
+    rgb_b = shade(alb_b, dep_b, crops, **random_lights(rng, n), srgb=srgb, surface=surf_b)
     rel_b = relative_depth(dep_b, z_c[:, None, None])
-    cos_b = cos_incidence(dep_b, crops, normals=n_b)
+    cos_b = np.zeros(dep_b.shape, np.float32)   # |n . v| on the object (kinect_holes reads no other pixel)
+    cos_b[surf_b["fg"]] = np.abs(_dot(surf_b["normals"], surf_b["view"]))
     for i in range(n):
         rgb, d_b, drop = augment_observed(rng, rgb_b[i], rel_b[i], msk_b[i], crops[i], spec.augment, backgrounds, hands,
                                           DEPTH.fx, cos_b[i])  # the depth sensor's angular resolution
@@ -739,7 +789,9 @@ def _worker_init(object_id, mesh_path, width_m, spec_dict, backgrounds_path, see
     from .meshes import crop_mesh, load_mesh
     from .render import get_renderer
 
-    r = get_renderer(msaa=False)
+    # small crops: rasterised in the calling thread (llvmpipe's threads gain nothing at 48 px
+    # alone, and lose where two workers or jobs share 2 cores; the pixels are the same)
+    r = get_renderer(msaa=False, raster_threads=0)
     spec = PairSpec(**spec_dict)
     mesh = load_mesh(mesh_path)
     r.add_mesh(f"synth_{object_id}", mesh if full_mesh else crop_mesh(mesh, spec.crop_px))
@@ -800,20 +852,25 @@ def synthesize(out_zarr, object_id: str, mesh_path, width_m: float, n_pairs: int
         init = (object_id, str(mesh_path), float(width_m), spec.to_dict(), str(backgrounds_path) if backgrounds_path else None, seed,
                 full_mesh)
         sums = {}
-        # workers are always separate processes (even one): each holds its own renderer, set up
-        # for small crops, whatever the calling process has already drawn; they inherit the
-        # OpenGL platform chosen here (one probe, not one per worker)
+        # each worker holds its own renderer, set up for small crops; they inherit the OpenGL
+        # platform chosen here (one probe, not one per worker). One worker runs in this process
+        # when it has drawn nothing yet (a synthesis job: no second start-up), else in a child
         select_platform()
-        pool = mp.get_context("spawn").Pool(max(1, processes), initializer=_worker_init, initargs=init)
-        results = pool.imap_unordered(_worker_shard, jobs)
+        if processes <= 1 and current_renderer() is None:
+            _worker_init(*init)
+            pool, results = None, map(_worker_shard, jobs)
+        else:
+            pool = mp.get_context("spawn").Pool(max(1, processes), initializer=_worker_init, initargs=init)
+            results = pool.imap_unordered(_worker_shard, jobs)
         try:
             for done, shard_sums in enumerate(results, 1):
                 sums.update(shard_sums)
                 if progress:
                     progress(done, len(jobs))
         finally:
-            pool.close()
-            pool.join()
+            if pool is not None:
+                pool.close()
+                pool.join()
         sums = np.sum([sums[k] for k in sorted(sums)], axis=0)  # a fixed order: the same bits every run
         mean, std = stats_from_sums(sums)
         attrs = {"format": FORMAT, "format_version": FORMAT_VERSION, "object": object_id, "width_m": float(width_m),

@@ -1,19 +1,21 @@
 # Stage "package": marker removal and one zarr sequence per (object, sequence), plus the index.
 
 
-rule package_sequence:
+# one job per object: its sequences one after the other, one renderer start
+# (sixdof.packaging.package_object_job); each sequence keeps its own marker-noise seed
+rule package_object:
     input:
-        raw=f"{RAW_DIR}/{{object}}-{{sequence}}",
-        gt="results/ground_truth/{object}/{sequence}.parquet",
+        raw=object_sequences_raw,
+        gt=[f"results/ground_truth/{{object}}/{s}.parquet" for s in SEQUENCES],
         kinect="results/calibration/kinect.json",
         sync="results/calibration/sync.json",
         depth="results/calibration/depth_correction.json",
         objcal="results/calibration/objects/{object}.json",
         mesh=object_mesh,
     output:
-        store=directory("results/sequences/{object}/{sequence}.zarr"),
-        markers="results/markers/{object}/{sequence}.npz",
-        sheet="results/markers/{object}/{sequence}.png",
+        stores=[directory(f"results/sequences/{{object}}/{s}.zarr") for s in SEQUENCES],
+        markers=[f"results/markers/{{object}}/{s}.npz" for s in SEQUENCES],
+        sheets=[f"results/markers/{{object}}/{s}.png" for s in SEQUENCES],
     params:
         window_px=config["package"]["marker_window_px"],
         noise_mm=config["package"]["marker_noise_mm"],
@@ -23,20 +25,20 @@ rule package_sequence:
         smooth_ms=config["calibration"]["gt_smooth_ms"],
         smooth_order=config["calibration"]["gt_smooth_order"],
         frames_per_shard=config["package"]["frames_per_shard"],
-        seed=lambda wc: object_seed(f"markers:{wc.object}:{wc.sequence}"),
+        seeds=lambda wc: [object_seed(f"markers:{wc.object}:{s}") for s in SEQUENCES],
         config_hash=CAPTURE_HASH,
     log:
-        "logs/package/{object}/{sequence}.log",
+        "logs/package/{object}.log",
     benchmark:
-        "benchmarks/package/{object}/{sequence}.tsv"
+        "benchmarks/package/{object}.tsv"
     threads: 1
     resources:
         mem_mb=3000,
-        runtime=20,
+        runtime=10 + 5 * len(SEQUENCES),
     conda:
         "../envs/sixdof.yaml"
     script:
-        "../workflow_scripts/package_sequence.py"
+        "../workflow_scripts/package_object.py"
 
 
 rule dataset_index:

@@ -12,11 +12,11 @@ the workflow under --work:
 4. ``stage_kills``: a fresh run killed with SIGKILL while a job of each of --kill-in (default
    ``train_model`` and ``track``) has run for 3 s, then resumed the same way;
    its final tables must equal the reference's.
-5. ``disk_full``: the DAG run up to one sequence's ground truth, then its ``package_sequence`` job
-   run with ``results/sequences`` on a tmpfs of --disk-kb KiB that the store cannot fit in (needs
-   root to mount): the job must fail with the error in its log and leave no store, no temporary
-   folder and none of the job's other outputs; with the tmpfs unmounted the same job then writes
-   a store identical to the reference's.
+5. ``disk_full``: the DAG run up to one object's ground truth, then its ``package_object`` job
+   (all its sequences) run with ``results/sequences`` on a tmpfs of --disk-kb KiB that a store
+   cannot fit in (needs root to mount): the job must fail with the error in its log and leave no
+   store, no temporary folder and none of the job's other outputs (the object's marker files);
+   with the tmpfs unmounted the same job then writes a store identical to the reference's.
 
     .venv/bin/python scripts/reliability_drills.py --kills 5 --out results/drills.json
 
@@ -153,7 +153,7 @@ def _store_digest(store: Path) -> str:
 
 
 def disk_full(cwd: Path, configs, ref: Path, size_kb: int) -> dict:
-    """Package one sequence with ``results/sequences`` on a tiny tmpfs (see the module docstring)."""
+    """Package one object's sequences with ``results/sequences`` on a tiny tmpfs (see the module docstring)."""
     stores = sorted(p.relative_to(ref) for p in (ref / "results/sequences").glob("*/*.zarr"))
     if not stores:
         return {"ran": False, "note": "the reference run packaged no sequence"}
@@ -171,11 +171,10 @@ def disk_full(cwd: Path, configs, ref: Path, size_kb: int) -> dict:
         with open(log, "w") as fh:
             proc = subprocess.run([SNAKEMAKE, target, "--cores", "1", "--configfile", *configs], cwd=cwd,
                                   stdout=fh, stderr=subprocess.STDOUT)
-        job_log = cwd / f"logs/package/{obj}/{seq}.log"
+        job_log = cwd / f"logs/package/{obj}.log"
         text = job_log.read_text(errors="replace") if job_log.exists() else log.read_text(errors="replace")
         left = sorted(str(p.relative_to(mnt)) for p in mnt.rglob("*"))
-        others = [str(p) for p in (cwd / f"results/markers/{obj}/{seq}.npz", cwd / f"results/markers/{obj}/{seq}.png")
-                  if p.exists()]
+        others = sorted(str(p) for p in (cwd / f"results/markers/{obj}").glob("*"))
         error = next((ln.strip() for ln in reversed(text.splitlines()) if "No space left" in ln), "")
         res = {"ran": True, "sequence": f"{obj}/{seq}", "tmpfs_kb": size_kb, "job_failed": proc.returncode != 0,
                "error": error,

@@ -659,3 +659,16 @@ def test_a_full_disk_while_packaging_leaves_no_store(tmp_path, rng, monkeypatch)
                        rng.integers(0, 3000, (n, 120, 160), dtype=np.uint16), np.tile(np.eye(4), (n, 1, 1)),
                        np.ones(n, bool), np.arange(n) / 30.0, INTR, frames_per_shard=4)
     assert calls["n"] > 6 and list((tmp_path / "lego").iterdir()) == []
+
+
+def test_a_packaging_batch_needs_one_of_each_output_per_sequence(tmp_path):
+    """One object's packaging job (rule package_object) with a seed missing: refused before any
+    sequence is read or written, naming what it counted."""
+    from sixdof.packaging import package_object_job
+
+    raw = [tmp_path / "lego-occlusion_0", tmp_path / "lego-occlusion_15"]
+    outs = [[tmp_path / f"o{k}{ext}" for k in range(2)] for ext in (".zarr", ".npz", ".png")]
+    with pytest.raises(ValueError, match="2 raw folders.*2 stores.*1 seeds: one of each per sequence"):
+        package_object_job(raw, [tmp_path / "a.parquet", tmp_path / "b.parquet"], "k.json", "s.json", "d.json", "o.json",
+                           "m.ply", *outs, seeds=[1])
+    assert not any(tmp_path.glob("o*"))

@@ -64,7 +64,7 @@ def test_every_job_declares_its_cluster_resources():
     snakefile = (ROOT / "Snakefile").read_text()
     local = set(re.search(r"localrules:\n((?:    \w+,\n)+)", snakefile).group(1).replace(",", "").split())
     assert targets <= local | {"all"} and {"tables", "plots"} <= local
-    assert not local & {"train_model", "track", "synthesize", "simulate_object_sessions", "package_sequence"}
+    assert not local & {"train_model", "track", "synthesize", "simulate_object_sessions", "package_object"}
 
 
 def test_the_wheel_declares_its_dependencies_and_imports(tmp_path):

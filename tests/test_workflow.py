@@ -30,7 +30,7 @@ def test_dry_run_default_and_paper(workdir):
     # but the empty rig's is ingested, in the same batches; one ground-truth job per object
     for rule, n_default, n_paper in [("simulate_calibration_sessions", 1, 1), ("simulate_object_sessions", 3, 11),
                                      ("ingest_calibration_sessions", 1, 1), ("ingest_object_sessions", 3, 11),
-                                     ("ground_truth_object", 3, 11), ("package_sequence", 3 * 27, 11 * 27)]:
+                                     ("ground_truth_object", 3, 11), ("package_object", 3, 11)]:
         assert (default[rule], paper[rule]) == (n_default, n_paper), rule
     assert default["object_calibration"] == 3 and default["accuracy_report"] == 1
     # training: 9 objects at the default setting, 3 sweep settings of dragon, 3 baseline sets;
@@ -95,12 +95,15 @@ def test_tiny_capture_chain(tiny_run):
     assert (raw / "lego-occlusion_h_75/kinect/depth/000000.png").is_file()
     assert (workdir / "resources/truth/lego-occlusion_h_75/truth.json").is_file()
     assert (workdir / "results/simulate/contact_sheets/calib_checkerboard.png").is_file()
-    # the simulator's, the ingest's and the ground truth's jobs are batches: the rig's calibration
-    # sessions, and each object's sessions
+    # the simulator's, the ingest's, the ground truth's and the packaging's jobs are batches: the
+    # rig's calibration sessions, and each object's sessions
     for stage in ("simulate", "ingest"):
         assert (workdir / f"benchmarks/{stage}/calibration.tsv").is_file(), stage
-    for stage in ("simulate", "ingest", "ground_truth"):
+    for stage in ("simulate", "ingest", "ground_truth", "package"):
         assert (workdir / f"benchmarks/{stage}/lego.tsv").is_file(), stage
+    package_log = (workdir / "logs/package/lego.log").read_text()
+    assert all(f"results/sequences/lego/{s[len('lego-'):]}.zarr: " in package_log for s in sessions
+               if s.startswith("lego-") and s != "lego-objcal")
     ingest_log = (workdir / "logs/ingest/lego.log").read_text()
     assert all(f"raw/{s}: " in ingest_log for s in sessions if s.startswith("lego-"))
     assert not any(p.name.startswith(".") for p in raw.iterdir())  # no temporary leftovers

@@ -121,6 +121,27 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     return {"frames": n, "valid": int(valid.sum()), "corrected_share_of_object_px": share}
 
 
+def package_object_job(raw_dirs, gt_tables, kinect_json, sync_json, depth_json, objcal_json, mesh_path, out_stores,
+                       out_markers, out_sheets, seeds, log=None, **options) -> list:
+    """The Snakemake job of one object's sequences: :func:`package_sequence` for each, the k-th
+    sequence from ``raw_dirs[k]`` and ``gt_tables[k]`` to ``out_stores[k]``, ``out_markers[k]`` and
+    ``out_sheets[k]`` (each written atomically) with marker noise drawn from ``seeds[k]``, in one
+    process (one renderer start) instead of one per sequence; the same files as one job per
+    sequence. ``options``: :func:`package_sequence`'s keywords. Returns the per-sequence summaries."""
+    lists = (raw_dirs, gt_tables, out_stores, out_markers, out_sheets, seeds)
+    if len({len(x) for x in lists}) != 1:
+        raise ValueError(f"package_object_job: {len(raw_dirs)} raw folders, {len(gt_tables)} ground-truth tables, "
+                         f"{len(out_stores)} stores, {len(out_markers)} marker files, {len(out_sheets)} sheets, "
+                         f"{len(seeds)} seeds: one of each per sequence")
+    out = []
+    for raw, gt, store, markers, sheet, seed in zip(*lists):
+        out.append(package_sequence(raw, kinect_json, sync_json, depth_json, objcal_json, gt, mesh_path, store, markers, sheet,
+                                    seed=seed, **options))
+        if log is not None:
+            log.info("%s: %s", store, out[-1])
+    return out
+
+
 def dataset_index(stores, out_csv) -> pd.DataFrame:
     """One row per packaged sequence: object, sequence, scenario, parameters, frame counts."""
     from .sequences import open_sequence

@@ -9,7 +9,7 @@ measured in the same run on this machine.
 2. Training samples/s: the real loop (zarr store -> normalisation -> forward/backward/step)
    against the compute-only step on tensors already in memory.
 
-    .venv/bin/python scripts/benchmark_training.py --object dragon --pairs 1024 --processes 2
+    .venv/bin/python scripts/benchmark_training.py --object dragon --pairs 8192 --processes 2
 """
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ def naive_rate(object_id, mesh, width_m, spec_dict, backgrounds, n, queue):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--object", default="dragon")
-    ap.add_argument("--pairs", type=int, default=1024)
+    ap.add_argument("--pairs", type=int, default=8192)
     ap.add_argument("--naive-pairs", type=int, default=64)
     ap.add_argument("--processes", type=int, default=2)
     ap.add_argument("--crop-px", type=int, default=48)
@@ -78,10 +78,15 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         store = Path(tmp) / "pairs.zarr"
         for procs in sorted({1, args.processes}):
+            done_at = []
             t0 = time.perf_counter()
             synthesize(store if procs == args.processes else Path(tmp) / f"p{procs}.zarr", args.object, mesh, width_m,
-                       args.pairs, spec, seed=0, backgrounds_path=bg, processes=procs)
+                       args.pairs, spec, seed=0, backgrounds_path=bg, processes=procs, chunk_pairs=64, shard_chunks=4,
+                       progress=lambda done, total, at=done_at: at.append(time.perf_counter()))
             res[f"ours_pairs_per_s_{procs}proc"] = args.pairs / (time.perf_counter() - t0)
+            # steady state: the shards after each worker's first one (which carries its start-up)
+            if len(done_at) > procs + 1:
+                res[f"ours_steady_pairs_per_s_{procs}proc"] = (len(done_at) - procs - 1) * 256 / (done_at[-2] - done_at[procs - 1])
         res["speedup"] = res[f"ours_pairs_per_s_{args.processes}proc"] / res["naive_pairs_per_s"]
         # the generator before crop meshes: the same, drawing the full mesh
         t0 = time.perf_counter()

@@ -77,16 +77,17 @@ def main() -> None:
     p.join()
     with tempfile.TemporaryDirectory() as tmp:
         store = Path(tmp) / "pairs.zarr"
+        chunk, shard = 64, 256   # pairs per chunk and per shard (a worker's unit of work)
         for procs in sorted({1, args.processes}):
             done_at = []
             t0 = time.perf_counter()
             synthesize(store if procs == args.processes else Path(tmp) / f"p{procs}.zarr", args.object, mesh, width_m,
-                       args.pairs, spec, seed=0, backgrounds_path=bg, processes=procs, chunk_pairs=64, shard_chunks=4,
+                       args.pairs, spec, seed=0, backgrounds_path=bg, processes=procs, chunk_pairs=chunk, shard_chunks=shard // chunk,
                        progress=lambda done, total, at=done_at: at.append(time.perf_counter()))
             res[f"ours_pairs_per_s_{procs}proc"] = args.pairs / (time.perf_counter() - t0)
             # steady state: the shards after each worker's first one (which carries its start-up)
             if len(done_at) > procs + 1:
-                res[f"ours_steady_pairs_per_s_{procs}proc"] = (len(done_at) - procs - 1) * 256 / (done_at[-2] - done_at[procs - 1])
+                res[f"ours_steady_pairs_per_s_{procs}proc"] = (len(done_at) - procs - 1) * shard / (done_at[-2] - done_at[procs - 1])
         res["speedup"] = res[f"ours_pairs_per_s_{args.processes}proc"] / res["naive_pairs_per_s"]
         # the generator before crop meshes: the same, drawing the full mesh
         t0 = time.perf_counter()

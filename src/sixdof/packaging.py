@@ -65,8 +65,9 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     markers_knt = chain.markers_in_knt(obj, t_depth)
     mapper = PinholeToDistorted(calib.depth)
     r = get_renderer()
-    key = f"package_{obj}"
-    r.add_mesh(key, load_mesh(mesh_path))
+    key = f"package:{Path(mesh_path).resolve()}"   # uploaded once per process (package_object_job)
+    if not r.has_mesh(key):
+        r.add_mesh(key, load_mesh(mesh_path))
     rng = np.random.default_rng(seed)
     rows, object_px, corrected_px = [], np.zeros(n, np.int64), np.zeros(n, np.int64)
     best = (0, None, None, None)  # the frame with the most corrected pixels, for the contact sheet
@@ -126,7 +127,7 @@ def package_object_job(raw_dirs, gt_tables, kinect_json, sync_json, depth_json, 
     """The Snakemake job of one object's sequences: :func:`package_sequence` for each, the k-th
     sequence from ``raw_dirs[k]`` and ``gt_tables[k]`` to ``out_stores[k]``, ``out_markers[k]`` and
     ``out_sheets[k]`` (each written atomically) with marker noise drawn from ``seeds[k]``, in one
-    process (one renderer start) instead of one per sequence; the same files as one job per
+    process (one renderer start, the mesh uploaded once) instead of one per sequence; the same files as one job per
     sequence. ``options``: :func:`package_sequence`'s keywords. Returns the per-sequence summaries."""
     lists = (raw_dirs, gt_tables, out_stores, out_markers, out_sheets, seeds)
     if len({len(x) for x in lists}) != 1:

@@ -243,14 +243,18 @@ _LEVELS = np.arange(256, dtype=np.float32) / np.float32(255.0)
 _SRGB_LINEAR = srgb_to_linear(_LEVELS)
 
 
-def view_directions(depth_m, intr) -> np.ndarray:
+def view_directions(depth_m, intr, where=None) -> np.ndarray:
     """Unit vectors (..., H, W, 3) from each pixel's surface point towards the camera,
     :math:`-((u - c_x)/f_x, (v - c_y)/f_y, 1) / |\\cdot|`, for one image or a batch
-    (:func:`depth_normals`'s conventions)."""
+    (:func:`depth_normals`'s conventions). ``where`` (a boolean mask of the depth's shape): the
+    vectors (K, 3) of those pixels only, in ``np.nonzero`` order."""
     depth_m = np.asarray(depth_m)
     x, y = _pixel_rays(depth_m.shape, intr)
     one = np.ones(depth_m.shape, np.float32)
-    view = -np.stack([x * one, y * one, one], axis=-1)
+    x, y = x * one, y * one
+    if where is not None:
+        x, y, one = x[where], y[where], one[where]
+    view = -np.stack([x, y, one], axis=-1)
     return view / np.linalg.norm(view, axis=-1, keepdims=True)
 
 
@@ -261,26 +265,26 @@ def _dot(a, b):
 
 def surface_pixels(depth_m, intr) -> dict:
     """The rendered surface's pixels (depth > 0) of one image (H, W) or a batch (N, H, W) with
-    one :class:`Intrinsics` per image, for shading: ``fg`` the mask, ``img`` / ``v`` / ``u`` each
-    pixel's image and row / column (``np.nonzero`` order), ``normals`` (K, 3)
-    (:func:`depth_normals`) and ``view`` (K, 3) (:func:`view_directions`) there. The geometry of
-    image A and image B of a pair, or of a tracker's renders, computed once for every use."""
+    one :class:`Intrinsics` per image, for shading: ``fg`` the mask, ``img`` each pixel's image
+    (``np.nonzero`` order; 0 for one image), ``normals`` (K, 3) (:func:`depth_normals`) and
+    ``view`` (K, 3) (:func:`view_directions`) there. The geometry of image B of a pair, computed
+    once for its shading and its Kinect holes."""
     depth_m = np.asarray(depth_m)
-    batch = depth_m.ndim == 3
     fg = depth_m > 0
-    img, vv, uu = np.nonzero(fg) if batch else (np.zeros(int(fg.sum()), np.intp), *np.nonzero(fg))
-    fx, fy, cx, cy = (k.reshape(-1) for k in _intrinsic_arrays(intr if batch else [intr], 3))
-    ray = np.stack([(uu.astype(np.float32) - cx[img]) / fx[img], (vv.astype(np.float32) - cy[img]) / fy[img],
-                    np.ones(len(img), np.float32)], axis=-1)
-    view = -ray / np.linalg.norm(-ray, axis=-1, keepdims=True)
-    return {"fg": fg, "img": img, "v": vv, "u": uu, "normals": depth_normals(depth_m, intr, where=fg), "view": view}
+    img = np.nonzero(fg)[0] if depth_m.ndim == 3 else np.zeros(int(fg.sum()), np.intp)
+    return {"fg": fg, "img": img, "normals": depth_normals(depth_m, intr, where=fg),
+            "view": view_directions(depth_m, intr, where=fg)}
 
 
-def cos_incidence(depth_m, intr, normals=None) -> np.ndarray:
-    """:math:`|n \\cdot v|` per pixel (1 facing the camera, 0 grazing) of rendered z-depth;
-    ``normals``: :func:`depth_normals` of it, when already computed."""
-    n = depth_normals(depth_m, intr) if normals is None else normals
-    return np.abs(_dot(n, view_directions(depth_m, intr)))
+def cos_incidence(depth_m, intr, surface=None) -> np.ndarray:
+    """:math:`|n \\cdot v|` per pixel (1 facing the camera, 0 grazing) of rendered z-depth.
+    ``surface``: :func:`surface_pixels` of it, when already computed; then only the surface's
+    pixels are computed, and the others are 0."""
+    if surface is None:
+        return np.abs(_dot(depth_normals(depth_m, intr), view_directions(depth_m, intr)))
+    out = np.zeros(np.shape(depth_m), np.float32)
+    out[surface["fg"]] = np.abs(_dot(surface["normals"], surface["view"]))
+    return out
 
 
 def shade(albedo, depth_m, intr, direction_cam=(0.0, 0.3, 1.0), intensity=3.0, ambient=0.35,
@@ -710,8 +714,7 @@ def make_pairs(renderer, key: str, width_m: float, spec: PairSpec, rng, n: int, 
     surf_b = surface_pixels(dep_b, crops)
     rgb_b = shade(alb_b, dep_b, crops, **random_lights(rng, n), srgb=srgb, surface=surf_b)
     rel_b = relative_depth(dep_b, z_c[:, None, None])
-    cos_b = np.zeros(dep_b.shape, np.float32)   # |n . v| on the object (kinect_holes reads no other pixel)
-    cos_b[surf_b["fg"]] = np.abs(_dot(surf_b["normals"], surf_b["view"]))
+    cos_b = cos_incidence(dep_b, crops, surface=surf_b)   # on the object: kinect_holes reads no other pixel
     for i in range(n):
         rgb, d_b, drop = augment_observed(rng, rgb_b[i], rel_b[i], msk_b[i], crops[i], spec.augment, backgrounds, hands,
                                           DEPTH.fx, cos_b[i])  # the depth sensor's angular resolution

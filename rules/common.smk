@@ -223,10 +223,12 @@ def looped_model(wildcards):
     return model_dir(MODEL_PLAN, wildcards.model)
 
 
-def sequence_stores(wildcards):
-    """The sequence stores of one object (a comprehension: Snakemake's expand costs 1 ms a call
-    when the DAG is built)."""
-    return [f"results/sequences/{wildcards.object}/{s}.zarr" for s in SEQUENCES]
+def object_sequence_sheet(wildcards):
+    """The sheet of one object's packaged sequence stores (rule package_object writes it after
+    them): a tracking job's one input for its 27 stores, which it reads from the sheet
+    (sixdof.packaging.sheet_stores). Snakemake then checks 1 file per job, not 27: at the paper's
+    scale 5,346 fewer input files of the DAG."""
+    return f"results/sequences/{wildcards.object}/sequences.csv"
 
 
 def external_csvs(wildcards):

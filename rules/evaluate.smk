@@ -5,7 +5,7 @@
 
 rule track:
     input:
-        stores=sequence_stores,
+        sequences=object_sequence_sheet,
         model=tracker_model,
         iterations=tracker_iterations,
         mesh=object_mesh,
@@ -35,7 +35,7 @@ rule track:
 
 rule import_predictions:
     input:
-        stores=sequence_stores,
+        sequences=object_sequence_sheet,
         csv=external_csvs,
     output:
         predictions=expand("results/predictions/{{tracker}}/{{object}}/{sequence}.parquet", sequence=SEQUENCES),

@@ -16,6 +16,8 @@ rule package_object:
         stores=[directory(f"results/sequences/{{object}}/{s}.zarr") for s in SEQUENCES],
         markers=[f"results/markers/{{object}}/{s}.npz" for s in SEQUENCES],
         sheets=[f"results/markers/{{object}}/{s}.png" for s in SEQUENCES],
+        # written last: the object's stores, read by the tracking jobs instead of 27 store inputs each
+        index="results/sequences/{object}/sequences.csv",
     params:
         window_px=config["package"]["marker_window_px"],
         noise_mm=config["package"]["marker_noise_mm"],
@@ -41,6 +43,8 @@ rule package_object:
         "../workflow_scripts/package_object.py"
 
 
+# its inputs are the stores themselves: a store gone makes its packaging job run again, which the
+# tracking jobs (reading the object's sheet) would not
 rule dataset_index:
     input:
         expand("results/sequences/{object}/{sequence}.zarr", object=BENCHMARK_OBJECTS, sequence=SEQUENCES),

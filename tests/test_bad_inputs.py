@@ -672,3 +672,43 @@ def test_a_packaging_batch_needs_one_of_each_output_per_sequence(tmp_path):
         package_object_job(raw, [tmp_path / "a.parquet", tmp_path / "b.parquet"], "k.json", "s.json", "d.json", "o.json",
                            "m.ply", *outs, seeds=[1])
     assert not any(tmp_path.glob("o*"))
+
+
+def test_a_tracking_job_refuses_a_sequence_sheet_that_does_not_match_its_stores(tmp_path):
+    """The tracking jobs name an object's stores by its sequence sheet (rule package_object writes
+    it after the stores): a sheet that is not one, a sequence it lacks, a store gone since and a
+    store rewritten with other frames are each refused, naming the sheet and what is wrong."""
+    from sixdof.packaging import sequence_sheet, sheet_stores
+
+    rng = np.random.default_rng(0)
+    stores = []
+    for name, n in (("occlusion_0", 6), ("occlusion_h_15", 4)):
+        stores.append(tmp_path / "lego" / f"{name}.zarr")
+        write_sequence(stores[-1], rng.integers(0, 255, (n, 120, 160, 3), dtype=np.uint8),
+                       rng.integers(0, 3000, (n, 120, 160), dtype=np.uint16), np.tile(np.eye(4), (n, 1, 1)),
+                       np.ones(n, bool), np.arange(n) / 30.0, INTR, attrs={"object": "lego", "sequence": name,
+                                                                            "scenario": "occlusion", "fps": 30})
+    sheet = tmp_path / "lego" / "sequences.csv"
+    sequence_sheet(stores, sheet)
+    names = ["occlusion_0", "occlusion_h_15"]
+    assert sheet_stores(sheet, "lego", names[::-1]) == [str(s) for s in stores[::-1]]
+    with pytest.raises(ValueError, match=rf"{re.escape(str(sheet))}: no sequence 'occlusion_v_15' of object 'lego'"):
+        sheet_stores(sheet, "lego", names + ["occlusion_v_15"])
+    with pytest.raises(ValueError, match="no sequence 'occlusion_0' of object 'dog'"):
+        sheet_stores(sheet, "dog", names)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("object,sequence\nlego,occlusion_0\n")
+    with pytest.raises(ValueError, match=rf"{re.escape(str(bad))}: not a sequence sheet: no column scenario, frames"):
+        sheet_stores(bad, "lego", names)
+    bad.write_text(sheet.read_text() + sheet.read_text().splitlines()[1] + "\n")
+    with pytest.raises(ValueError, match="sequence listed twice: occlusion_0"):
+        sheet_stores(bad, "lego", names)
+    n = 3
+    write_sequence(stores[1], rng.integers(0, 255, (n, 120, 160, 3), dtype=np.uint8),
+                   rng.integers(0, 3000, (n, 120, 160), dtype=np.uint16), np.tile(np.eye(4), (n, 1, 1)),
+                   np.ones(n, bool), np.arange(n) / 30.0, INTR, attrs={"object": "lego", "sequence": names[1]})
+    with pytest.raises(ValueError, match=r"occlusion_h_15.zarr holds 3 frames, the sheet says 4: package lego again"):
+        sheet_stores(sheet, "lego", names)
+    shutil.rmtree(stores[0])
+    with pytest.raises(ValueError, match=r"the store of lego/occlusion_0, .*occlusion_0.zarr, does not exist"):
+        sheet_stores(sheet, "lego", names)

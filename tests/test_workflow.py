@@ -123,6 +123,9 @@ def test_tiny_capture_chain(tiny_run):
 
     index = pd.read_csv(workdir / "results/sequences/index.csv")
     assert len(index) == 27 and set(index.scenario) == {"stability", "occlusion", "interaction"}
+    # the object's sheet (written by its packaging job, read by the tracking jobs) is its index
+    assert (workdir / "results/sequences/lego/sequences.csv").read_text() == \
+        (workdir / "results/sequences/index.csv").read_text()
     seq = open_sequence(workdir / "results/sequences/lego/occlusion_h_45.zarr")
     assert seq.attrs["params"]["occlusion_percent"] == 45 and len(seq) == index.frames.iloc[13]
     assert seq.depth_mm(0).shape == seq.rgb(0).shape[:2] and seq.extra("depth_corrected_mask", 0).dtype == bool
@@ -307,6 +310,14 @@ def test_tiny_full_reproduction_tables_and_report(tiny_run):
     # a full run leaves nothing to do
     proc = run_snakemake(["-n", "--configfile", "config/tiny.yaml", "ext.yaml"], cwd=workdir)
     assert "Nothing to be done" in proc.stdout + proc.stderr
+    # the tracking jobs name their stores by the object's sheet; a store gone still makes the run
+    # package the object again (the index reads every store), and so track it again
+    store = workdir / "results/sequences/lego/occlusion_h_30.zarr"
+    store.rename(store.with_suffix(".away"))
+    jobs = job_counts(run_snakemake(["-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "ext.yaml"],
+                                    cwd=workdir).stdout)
+    assert jobs["package_object"] == 1 and jobs["dataset_index"] == 1 and jobs["track"] >= 1
+    store.with_suffix(".away").rename(store)
 
     # bad inputs on the real DAG: each job fails naming the file, and leaves no output behind
     def fails(target, rule, configs=("config/tiny.yaml",), needle=""):

@@ -22,11 +22,7 @@ from .geometry import inverse, m_to_mm, mm_to_m, ms_to_s
 from .ground_truth import read_poses
 from .images import colourise_depth, write_png
 from .markers import inpaint_telea, remove_markers, swept_by_motion, visible_markers
-from .sequences import SequenceWriter
-
-
-def _j(p):
-    return read_json(p)
+from .sequences import SequenceWriter, open_sequence
 
 
 def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, gt_table, mesh_path, out_zarr,
@@ -48,8 +44,8 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     calib = rec.calibration
     chain = Chain(raw_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms), smooth_order=smooth_order)
     obj, seq = chain.info["object"], chain.info["sequence"]
-    correction = _j(depth_json)
-    T_obj_to_objm = np.array(_j(objcal_json)["T_obj_to_objm"])
+    correction = read_json(depth_json)
+    T_obj_to_objm = np.array(read_json(objcal_json)["T_obj_to_objm"])
     _, t_color, poses, valid = read_poses(gt_table)
     n = rec.n_frames("color")
     if len(poses) != n or rec.n_frames("depth") != n:
@@ -72,8 +68,8 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     rows, object_px, corrected_px = [], np.zeros(n, np.int64), np.zeros(n, np.int64)
     best = (0, None, None, None)  # the frame with the most corrected pixels, for the contact sheet
     attrs = {"object": obj, "sequence": seq, **parse_sequence(seq), "fps": float(1.0 / np.median(np.diff(t_color))) if n > 1 else 30.0,
-             "provenance": {"raw": str(raw_dir), "kinect_calibration": _j(kinect_json), "sync": _j(sync_json),
-                            "depth_correction": correction, "object_calibration": _j(objcal_json),
+             "provenance": {"raw": str(raw_dir), "kinect_calibration": read_json(kinect_json), "sync": read_json(sync_json),
+                            "depth_correction": correction, "object_calibration": read_json(objcal_json),
                             "marker_removal": {"window_px": window_px, "noise_mm": noise_mm, "visibility_tol_m": visibility_tol_m,
                                                "edge_px": edge_px, "integration_ms": integration_ms},
                             "config_hash": config_hash}}
@@ -123,12 +119,15 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
 
 
 def package_object_job(raw_dirs, gt_tables, kinect_json, sync_json, depth_json, objcal_json, mesh_path, out_stores,
-                       out_markers, out_sheets, seeds, log=None, **options) -> list:
+                       out_markers, out_sheets, seeds, out_csv=None, log=None, **options) -> list:
     """The Snakemake job of one object's sequences: :func:`package_sequence` for each, the k-th
     sequence from ``raw_dirs[k]`` and ``gt_tables[k]`` to ``out_stores[k]``, ``out_markers[k]`` and
     ``out_sheets[k]`` (each written atomically) with marker noise drawn from ``seeds[k]``, in one
     process (one renderer start, the mesh uploaded once) instead of one per sequence; the same files as one job per
-    sequence. ``options``: :func:`package_sequence`'s keywords. Returns the per-sequence summaries."""
+    sequence. Then, with ``out_csv``, the object's sheet of its stores (:func:`sequence_sheet`),
+    written last: the one input by which the tracking jobs name the object's sequences
+    (:func:`sheet_stores`). ``options``: :func:`package_sequence`'s keywords. Returns the
+    per-sequence summaries."""
     lists = (raw_dirs, gt_tables, out_stores, out_markers, out_sheets, seeds)
     if len({len(x) for x in lists}) != 1:
         raise ValueError(f"package_object_job: {len(raw_dirs)} raw folders, {len(gt_tables)} ground-truth tables, "
@@ -140,13 +139,20 @@ def package_object_job(raw_dirs, gt_tables, kinect_json, sync_json, depth_json, 
                                     seed=seed, **options))
         if log is not None:
             log.info("%s: %s", store, out[-1])
+    if out_csv is not None:
+        sequence_sheet(out_stores, out_csv)
     return out
 
 
-def dataset_index(stores, out_csv) -> pd.DataFrame:
-    """One row per packaged sequence: object, sequence, scenario, parameters, frame counts."""
-    from .sequences import open_sequence
+SHEET_COLUMNS = ("object", "sequence", "scenario", "frames", "valid_frames", "fps", "path")  # and param_<name>
 
+
+def sequence_sheet(stores, out_csv) -> pd.DataFrame:
+    """One row per packaged sequence store: object, sequence, scenario, parameters
+    (``param_<name>``), frame counts, fps and the store's path, written atomically to ``out_csv``:
+    an object's sheet (rule package_object) and the run's index of every store (rule
+    dataset_index, whose inputs are the stores themselves, so that a store gone makes the
+    packaging job that wrote it run again)."""
     rows = []
     for p in stores:
         s = open_sequence(p)
@@ -157,6 +163,43 @@ def dataset_index(stores, out_csv) -> pd.DataFrame:
     df = pd.DataFrame(rows)
     atomic.write_text(out_csv, df.to_csv(index=False))
     return df
+
+
+def read_sequence_sheet(path) -> pd.DataFrame:
+    """A sheet of :func:`sequence_sheet`; ``ValueError`` naming the file when it is not one (a
+    column missing, a sequence listed twice)."""
+    try:
+        df = pd.read_csv(path, float_precision="round_trip")  # the fps as written, to the last digit
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as e:
+        raise ValueError(f"{path}: not a sequence sheet ({e})") from e
+    missing = [c for c in SHEET_COLUMNS if c not in df.columns]
+    if missing:
+        raise ValueError(f"{path}: not a sequence sheet: no column {', '.join(missing)}")
+    twice = df.loc[df.duplicated(["object", "sequence"]), "sequence"].tolist()
+    if twice:
+        raise ValueError(f"{path}: sequence listed twice: {', '.join(map(str, twice))}")
+    return df
+
+
+def sheet_stores(sheet_csv, obj: str, sequences) -> list:
+    """The stores of object ``obj``'s ``sequences``, in that order, as its sequence sheet names
+    them (:func:`sequence_sheet`, written by the packaging job): a tracking job's inputs. Each
+    store must exist and hold the frames the sheet says; ``ValueError`` naming the sheet and the
+    sequence otherwise (a sheet from another run, a store removed or rewritten since)."""
+    df = read_sequence_sheet(sheet_csv)
+    rows = df[df.object.astype(str) == str(obj)].set_index("sequence")
+    out = []
+    for name in sequences:
+        if name not in rows.index:
+            raise ValueError(f"{sheet_csv}: no sequence {name!r} of object {obj!r}")
+        path, frames = str(rows.loc[name, "path"]), int(rows.loc[name, "frames"])
+        if not Path(path).exists():
+            raise ValueError(f"{sheet_csv}: the store of {obj}/{name}, {path}, does not exist")
+        n = len(open_sequence(path))
+        if n != frames:
+            raise ValueError(f"{sheet_csv}: {path} holds {n} frames, the sheet says {frames}: package {obj} again")
+        out.append(path)
+    return out
 
 
 def _marker_sheet(path, before, after, mask, pad: int = 25):

@@ -19,10 +19,6 @@ TARGETS = {"time_offset_ms": 1.0, "kinect_mm": 1.0, "kinect_deg": 0.1, "object_m
            "static_gt_mm": 1.5, "static_gt_deg": 0.3, "moving_gt_mm": 1.0, "moving_gt_deg": 0.3}
 
 
-def _j(p):
-    return read_json(p)
-
-
 def hidden_scope(sequence: str) -> tuple:
     """The report's scope of a sequence's hidden share: ``(order, sort key, label)``; stability per
     configuration, occlusion per nominal percentage, interaction per motion."""
@@ -39,38 +35,38 @@ def accuracy_report(truth_root, sync_json, kinect_json, pivot_json, depth_json, 
                     gt_tables: dict, out_csv, out_md) -> pd.DataFrame:
     """``objcal_jsons``: object -> calibration JSON; ``gt_tables``: (object, sequence) -> table."""
     truth_root = Path(truth_root)
-    rig = _j(truth_root / "calib_checkerboard" / "truth.json")
+    rig = read_json(truth_root / "calib_checkerboard" / "truth.json")
     rows = []
 
     def add(quantity, scope, value, unit, target=None):
         rows.append({"quantity": quantity, "scope": scope, "value": float(value), "unit": unit,
                      "target": target, "met": None if target is None else bool(value <= target)})
 
-    add("time offset error", "rig", float(s_to_ms(abs(_j(sync_json)["delta_s"] - rig["delta_s"]))), "ms", TARGETS["time_offset_ms"])
+    add("time offset error", "rig", float(s_to_ms(abs(read_json(sync_json)["delta_s"] - rig["delta_s"]))), "ms", TARGETS["time_offset_ms"])
     T_true = inverse(np.array(rig["T_knt_to_kntm"]))
-    t_mm, r_deg = pose_errors(np.array(_j(kinect_json)["T_kntm_to_knt"]), T_true)
+    t_mm, r_deg = pose_errors(np.array(read_json(kinect_json)["T_kntm_to_knt"]), T_true)
     add("Kinect calibration error", "rig", t_mm, "mm", TARGETS["kinect_mm"])
     add("Kinect calibration error", "rig", r_deg, "deg", TARGETS["kinect_deg"])
-    add("Kinect reprojection RMSE", "rig", _j(kinect_json)["reprojection_rmse_px"], "px")
-    piv = _j(pivot_json)
+    add("Kinect reprojection RMSE", "rig", read_json(kinect_json)["reprojection_rmse_px"], "px")
+    piv = read_json(pivot_json)
     add("pivot radius error (mean)", "rig", piv["mean_radius_error_mm"], "mm")
     corners_true = np.array(rig["corners_brd_m"])
     for c in piv["corners"]:
         add("pivot corner position error", f"corner {c['corner_index']}",
             m_to_mm(np.linalg.norm(np.array(c["corner_brd_m"]) - corners_true[c["corner_index"]])), "mm")
-    dc = _j(depth_json)
+    dc = read_json(depth_json)
     for z in (0.8, 1.5):  # residual bias after correction at typical distances
         measured = rig["depth_scale"] * z + rig["depth_offset_m"]
         add("depth error after correction", f"at {z} m", m_to_mm(abs(dc["scale"] * measured + dc["offset_m"] - z)), "mm")
         add("depth error without correction", f"at {z} m", m_to_mm(abs(measured - z)), "mm")
     for obj, p in objcal_jsons.items():
-        tr = _j(truth_root / f"{obj}-objcal" / "truth.json")
-        t_mm, r_deg = pose_errors(np.array(_j(p)["T_obj_to_objm"]), np.array(tr["T_obj_to_objm"]))
+        tr = read_json(truth_root / f"{obj}-objcal" / "truth.json")
+        t_mm, r_deg = pose_errors(np.array(read_json(p)["T_obj_to_objm"]), np.array(tr["T_obj_to_objm"]))
         add("object calibration error", obj, t_mm, "mm", TARGETS["object_mm"])
         add("object calibration error", obj, r_deg, "deg", TARGETS["object_deg"])
     per_scenario, hidden = {}, {}
     for obj, seq in gt_tables:  # the share of the object's pixels something in front hides, as simulated
-        share = _j(truth_root / f"{obj}-{seq}" / "truth.json").get("hidden_share_median")
+        share = read_json(truth_root / f"{obj}-{seq}" / "truth.json").get("hidden_share_median")
         if share is not None:
             hidden.setdefault(hidden_scope(seq), []).append(share)
     for scope in sorted(hidden):
@@ -152,7 +148,7 @@ def marker_report(markers_npzs, truth_dirs, depth_json, out_csv, out_md) -> pd.D
     """Per sequence and overall: share of object pixels corrected (paper: 3.4 %) and patch RMSE
     against the marker-free depth before and after removal (paper: 139.8 mm -> 4.7 mm), next to
     Telea inpainting of the same pixels."""
-    correction = _j(depth_json)
+    correction = read_json(depth_json)
     rows = []
     for m, t in zip(markers_npzs, truth_dirs):
         name = Path(t).name

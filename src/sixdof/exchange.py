@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import re
 from pathlib import Path
 
@@ -341,8 +340,8 @@ def read_bop_scene(scene_dir):
     """``(rgb (N, H, W, 3), depth_mm (N, H, W), poses (N, 4, 4) metres with NaN where no GT,
     K (3, 3))`` of one BOP scene written by :func:`export_bop`."""
     scene_dir = Path(scene_dir)
-    cams = json.loads((scene_dir / "scene_camera.json").read_text())
-    gts = json.loads((scene_dir / "scene_gt.json").read_text())
+    cams = read_json(scene_dir / "scene_camera.json", error=ValueError)
+    gts = read_json(scene_dir / "scene_gt.json", error=ValueError)
     ids = sorted(int(k) for k in cams)
     rgb = np.stack([cv2.cvtColor(_read_png(scene_dir / "rgb" / f"{i:06d}.png", cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB) for i in ids])
     depth = np.stack([_read_png(scene_dir / "depth" / f"{i:06d}.png") * np.float64(cams[str(i)]["depth_scale"]) for i in ids])

@@ -43,8 +43,6 @@ rule package_object:
         "../workflow_scripts/package_object.py"
 
 
-# its inputs are the stores themselves: a store gone makes its packaging job run again, which the
-# tracking jobs (reading the object's sheet) would not
 rule dataset_index:
     input:
         expand("results/sequences/{object}/{sequence}.zarr", object=BENCHMARK_OBJECTS, sequence=SEQUENCES),

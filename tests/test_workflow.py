@@ -310,14 +310,6 @@ def test_tiny_full_reproduction_tables_and_report(tiny_run):
     # a full run leaves nothing to do
     proc = run_snakemake(["-n", "--configfile", "config/tiny.yaml", "ext.yaml"], cwd=workdir)
     assert "Nothing to be done" in proc.stdout + proc.stderr
-    # the tracking jobs name their stores by the object's sheet; a store gone still makes the run
-    # package the object again (the index reads every store), and so track it again
-    store = workdir / "results/sequences/lego/occlusion_h_30.zarr"
-    store.rename(store.with_suffix(".away"))
-    jobs = job_counts(run_snakemake(["-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "ext.yaml"],
-                                    cwd=workdir).stdout)
-    assert jobs["package_object"] == 1 and jobs["dataset_index"] == 1 and jobs["track"] >= 1
-    store.with_suffix(".away").rename(store)
 
     # bad inputs on the real DAG: each job fails naming the file, and leaves no output behind
     def fails(target, rule, configs=("config/tiny.yaml",), needle=""):
@@ -327,6 +319,11 @@ def test_tiny_full_reproduction_tables_and_report(tiny_run):
         assert proc.returncode != 0 and needle in proc.stdout + proc.stderr + log, needle
         assert not (workdir / target).exists()
 
+    # a tracking job finds its stores in the object's sheet and checks each: a store gone is named
+    store = workdir / "results/sequences/lego/occlusion_h_30.zarr"
+    store.rename(store.with_suffix(".away"))
+    fails("results/predictions/static/lego/occlusion_0.parquet", "track", needle="occlusion_h_30.zarr, does not exist")
+    store.with_suffix(".away").rename(store)
     model = workdir / "results/models/specific_lego/model.safetensors"
     good = model.read_bytes()
     model.write_bytes(good[: len(good) // 2])

@@ -151,8 +151,7 @@ def sequence_sheet(stores, out_csv) -> pd.DataFrame:
     """One row per packaged sequence store: object, sequence, scenario, parameters
     (``param_<name>``), frame counts, fps and the store's path, written atomically to ``out_csv``:
     an object's sheet (rule package_object) and the run's index of every store (rule
-    dataset_index, whose inputs are the stores themselves, so that a store gone makes the
-    packaging job that wrote it run again)."""
+    dataset_index)."""
     rows = []
     for p in stores:
         s = open_sequence(p)

@@ -18,6 +18,7 @@ rule track:
     params:
         entry=lambda wc: TRACKERS[wc.tracker],
         evaluate=lambda wc: tracker_settings(TRACKERS[wc.tracker], config["evaluate"]),
+        sequences=SEQUENCES,
     log:
         "logs/track/{tracker}/{object}.log",
     benchmark:
@@ -45,6 +46,7 @@ rule import_predictions:
     params:
         entry=lambda wc: TRACKERS[wc.tracker],
         evaluate=lambda wc: tracker_settings(TRACKERS[wc.tracker], config["evaluate"]),
+        sequences=SEQUENCES,
     log:
         "logs/track/{tracker}/{object}.log",
     threads: 1

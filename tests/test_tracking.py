@@ -193,11 +193,12 @@ def test_deep_tracker_sees_what_training_pairs_show(data_dir, tmp_path):
         before = cost(start, fr[k])
         got = checked.track(fr[k])
         assert np.isfinite(got).all() and cost(got, fr[k]) <= before + 1e-9
-    assert sum(checked.stats().values()) == 6 and set(checked.stats()) == {"full", "half", "none"}
+    assert sum(checked.stats().values()) == 6 and set(checked.stats()) == {"full", "half", "rotation", "none"}
     # one prediction: the shortcuts (the render at P reused, the loop stopped once no step is kept)
-    # give the poses and counts of the plain loop, where every iteration renders all three
+    # give the poses and counts of the plain loop, where every iteration renders all four
     # candidates. The trained model, then a network that always predicts a multiple of the
-    # change from the start to the truth: 1x (the full step fits), 2x (the half step), 0.5x.
+    # change from the start to the truth: 1x (the full step fits), 2x (the half step), 0.5x; and
+    # one that predicts the true rotation with a translation 15 mm off (the rotation alone fits).
     import torch
 
     from sixdof.geometry import pose_change_between
@@ -215,10 +216,11 @@ def test_deep_tracker_sees_what_training_pairs_show(data_dir, tmp_path):
     fast = DeepTracker(tmp_path / "m", mesh, 0.12, iterations=3, depth_check_mm=20.0)
     dt_m, dr_rad = fast.meta["dt_m"], np.deg2rad(fast.meta["dr_deg"])
     plain_counts = dict.fromkeys(STEPS, 0)
-    for k, f in [(1, None), (2, None), (3, None), (1, 1.0), (2, 2.0), (3, 0.5)]:
+    for k, f in [(1, None), (2, None), (3, None), (1, 1.0), (2, 2.0), (3, 0.5), (2, "rotation")]:
         if f is not None:
             d_t, r_v = pose_change_between(start, gt[k])
-            fast.net = Constant(encode_labels(f * d_t, f * r_v, dt_m, dr_rad))
+            d_t, r_v = (d_t + [0.015, 0.0, 0.0], r_v) if f == "rotation" else (f * d_t, f * r_v)
+            fast.net = Constant(encode_labels(d_t, r_v, dt_m, dr_rad))
         fast.reset(fr[k], start)
         got = fast.track(fr[k])
         P = start
@@ -230,7 +232,7 @@ def test_deep_tracker_sees_what_training_pairs_show(data_dir, tmp_path):
             cand = step_candidates(P, apply_pose_change(P[None], dt, rv)[0])
             win = fast.crops.window(P, fr[k].intrinsics)
             crop = fr[k].intrinsics.cropped(*win, fast.crops.S)
-            _, dep, msk = fast.crops.r.render_tiles(fast.crops.key, cand, [crop] * 3, rgb=False)
+            _, dep, msk = fast.crops.r.render_tiles(fast.crops.key, cand, [crop] * len(cand), rgb=False)
             i = best_step(fast.crops.observed(fr[k], win)[1], dep, msk, 0.02)
             plain_counts[STEPS[i]] += 1
             P = cand[i]
@@ -266,8 +268,8 @@ def test_best_step_keeps_the_estimate_where_the_depth_says_nothing():
     network's step, which such an observation does not support."""
     from sixdof.trackers.render_compare import STEPS, best_step
 
-    ren = np.full((3, 4, 4), 1.0)
-    mask = np.ones((3, 4, 4), bool)
+    ren = np.full((len(STEPS), 4, 4), 1.0)
+    mask = np.ones((len(STEPS), 4, 4), bool)
     hidden = np.full((4, 4), 0.7)              # a panel 30 cm in front of every candidate
     assert STEPS[best_step(hidden, ren, mask, 0.02)] == "none"
     fits = ren.copy()
@@ -276,6 +278,8 @@ def test_best_step_keeps_the_estimate_where_the_depth_says_nothing():
     assert STEPS[best_step(obs, fits, mask, 0.02)] == "full"
     fits[1] = 1.004                            # the full and the half step fit alike: the half step
     assert STEPS[best_step(obs, fits, mask, 0.02)] == "half"
+    fits[2] = 1.004                            # and the rotation alone too: it, the later candidate
+    assert STEPS[best_step(obs, fits, mask, 0.02)] == "rotation"
 
 
 @pytest.fixture(scope="module")

@@ -101,12 +101,13 @@ def choose_iterations(scores) -> int:
 
 def checked_steps(r, key: str, prev, new, crops, depth_b_m, truncation_m: float) -> np.ndarray:
     """The tracker's depth check (:meth:`sixdof.trackers.render_compare.DeepTracker.checked_step`)
-    on n pairs at once: per pair, of ``new`` (n, 4, 4), the mean pose of ``prev`` and ``new`` and
-    ``prev``, the pose whose depth render in the pair's crop fits ``depth_b_m`` (n, S, S), metres, 0
-    missing) best; a tie goes to the smaller step."""
+    on n pairs at once: per pair, of the candidates of the step from ``prev`` to ``new`` (n, 4, 4)
+    (:func:`sixdof.trackers.render_compare.step_candidates`), the pose whose depth render in the
+    pair's crop fits ``depth_b_m`` (n, S, S), metres, 0 missing) best; a tie goes to the smaller
+    step."""
     from .trackers.render_compare import best_step, step_candidates
 
-    cand = np.stack([step_candidates(a, b) for a, b in zip(prev, new)])  # (n, 3, 4, 4)
+    cand = np.stack([step_candidates(a, b) for a, b in zip(prev, new)])  # (n, candidates, 4, 4)
     n, c = cand.shape[:2]
     _, dep, msk = r.render_tiles(key, cand.reshape(-1, 4, 4), [w for w in crops for _ in range(c)], rgb=False)
     dep, msk = dep.reshape(n, c, *dep.shape[1:]), msk.reshape(n, c, *msk.shape[1:])

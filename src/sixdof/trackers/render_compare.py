@@ -97,19 +97,29 @@ def truncated_depth_residual(observed_m, rendered_m, mask, truncation_m: float, 
     return np.where(n >= int(min_pixels), total / np.maximum(n, 1), np.inf)
 
 
-STEPS = ("full", "half", "none")  # the depth check's candidates, in the order of step_candidates
+STEPS = ("full", "half", "rotation", "none")  # the depth check's candidates, in the order of step_candidates
 
 
 def step_candidates(pose, new) -> np.ndarray:
-    """The depth check's candidates for one step from ``pose`` to ``new`` (4, 4): ``(3, 4, 4)``,
-    the full step ``new``, the half step (:func:`sixdof.geometry.mean_pose` of the two) and
-    ``pose``, in the order of :data:`STEPS`."""
-    return np.stack([new, mean_pose(np.stack([pose, new])), pose])
+    r"""The depth check's candidates for one step from ``pose`` to ``new`` (4, 4): ``(4, 4, 4)``,
+    in the order of :data:`STEPS`: the full step ``new``; the half step
+    (:func:`sixdof.geometry.mean_pose` of the two); the full step's rotation alone,
+    :math:`[R' \mid t]` (the new orientation about the object's origin, which stays where
+    ``pose`` puts it); and ``pose``.
+
+    The rotation-alone candidate is there because the network's translation is the part an
+    occluder corrupts: with a panel over half the object, its step moves the estimate 15-20 mm
+    towards the visible side and away from the camera while its rotation still turns the estimate
+    with the object (docs/tracking.md, "The rotation alone as a candidate")."""
+    rot = np.array(pose, dtype=np.float64)
+    rot[:3, :3] = np.asarray(new)[:3, :3]
+    return np.stack([new, mean_pose(np.stack([pose, new])), rot, pose])
 
 
 def best_step(observed_m, rendered_m, mask, truncation_m: float) -> int:
     """The index (into :data:`STEPS`) of the candidate whose render fits best
-    (:func:`truncated_depth_residual`); a tie goes to the smaller step. Costs tie in practice only
+    (:func:`truncated_depth_residual`); a tie goes to the later candidate, the smaller step
+    (:func:`step_candidates`' order ends with no step). Costs tie in practice only
     where no pixel of any candidate fits (all count the truncation: the object hidden, as lego
     behind a panel): the depth says nothing for a step there, so the estimate stays."""
     c = truncated_depth_residual(observed_m, rendered_m, mask, truncation_m)
@@ -117,7 +127,7 @@ def best_step(observed_m, rendered_m, mask, truncation_m: float) -> int:
 
 
 class DeepTracker(Tracker):
-    """Garon et al. 2018's tracker with a trained model (:func:`sixdof.training.load_model`): per
+    r"""Garon et al. 2018's tracker with a trained model (:func:`sixdof.training.load_model`): per
     frame, ``iterations`` times: render at the current estimate, crop the observation with the
     same window, normalise both, predict the pose change, apply it
     (:func:`sixdof.geometry.apply_pose_change`).
@@ -129,19 +139,20 @@ class DeepTracker(Tracker):
     estimate, which cuts the frame-to-frame jitter its single prediction has.
 
     With ``depth_check_mm`` :math:`\tau` (not None) each iteration's update is checked against the
-    observed depth, a line search over the network's step: of the estimate :math:`P`, the half
-    step :math:`\bar P(P, P')` (:func:`sixdof.geometry.mean_pose` of the two) and the full step
-    :math:`P'`, it keeps the one whose render fits the observation best
-    (:func:`truncated_depth_residual`, all three rendered in the window of :math:`P`), a tie going
-    to the smaller step. The authors' tracker applies every step (``None``); the check keeps a
-    step that makes the render fit the observed depth worse out of the estimate (docs/tracking.md,
-    "The depth check"). :attr:`steps` counts the steps kept: ``full``, ``half``, ``none``.
+    observed depth, a line search over the network's step: of the estimate :math:`P`, the full
+    step :math:`P'`, the half step :math:`\bar P(P, P')` (:func:`sixdof.geometry.mean_pose` of
+    the two) and the full step's rotation alone :math:`[R' \mid t]` (:func:`step_candidates`), it
+    keeps the one whose render fits the observation best (:func:`truncated_depth_residual`, all
+    rendered in the window of :math:`P`), a tie going to the later candidate of :data:`STEPS`.
+    The authors' tracker applies every step (``None``); the check keeps a step that makes the
+    render fit the observed depth worse out of the estimate (docs/tracking.md, "The depth
+    check"). :attr:`steps` counts the steps kept: ``full``, ``half``, ``rotation``, ``none``.
 
     Two savings leave the result unchanged. An iteration's inputs depend only on the frame and the
     estimate, so once the check keeps no step the frame's remaining iterations would repeat it:
     the loop stops there and counts them as ``none``. With one prediction (``pose_samples`` 1)
     the network's render at :math:`P` is the check's candidate :math:`P`, in the same window, so
-    the check renders only the other two."""
+    the check renders only the other three."""
 
     def __init__(self, model_dir, mesh_path, width_m: float, iterations: int = 3, device: str = "cpu", name: str | None = None,
                  pose_samples: int = 1, sample_mm: float = 3.0, sample_deg: float = 3.0,
@@ -171,8 +182,8 @@ class DeepTracker(Tracker):
 
     def checked_step(self, frame: Frame, pose, new, seen=None):
         """The depth check (class docstring): ``(k, pose)``, the index into :data:`STEPS` of the
-        candidate, of ``new`` (the full step), the half step and ``pose``, whose render fits the
-        frame's depth best, and that candidate. ``seen``: ``(window, depth m, mask, observed
+        candidate of :func:`step_candidates` (from ``pose`` to ``new``, the full step) whose render
+        fits the frame's depth best, and that candidate. ``seen``: ``(window, depth m, mask, observed
         depth m)`` of the render at ``pose`` already made (:meth:`render_inputs`), whose candidate
         ``pose`` is then not rendered again."""
         cand = step_candidates(pose, new)

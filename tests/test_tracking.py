@@ -197,8 +197,9 @@ def test_deep_tracker_sees_what_training_pairs_show(data_dir, tmp_path):
     # one prediction: the shortcuts (the render at P reused, the loop stopped once no step is kept)
     # give the poses and counts of the plain loop, where every iteration renders all four
     # candidates. The trained model, then a network that always predicts a multiple of the
-    # change from the start to the truth: 1x (the full step fits), 2x (the half step), 0.5x; and
-    # one that predicts the true rotation with a translation 15 mm off (the rotation alone fits).
+    # change from the start to the truth: 1x (the full step fits), 2x (the half step), 0.5x; and,
+    # from a start 18 degrees off, one that predicts the true rotation with a translation 15 mm
+    # off (the rotation alone fits, by more than its significance test asks).
     import torch
 
     from sixdof.geometry import pose_change_between
@@ -217,13 +218,14 @@ def test_deep_tracker_sees_what_training_pairs_show(data_dir, tmp_path):
     dt_m, dr_rad = fast.meta["dt_m"], np.deg2rad(fast.meta["dr_deg"])
     plain_counts = dict.fromkeys(STEPS, 0)
     for k, f in [(1, None), (2, None), (3, None), (1, 1.0), (2, 2.0), (3, 0.5), (2, "rotation")]:
+        s0 = start if f != "rotation" else apply_pose_change(gt[k], [0.002, -0.001, 0.001], [0.25, 0.0, -0.2])
         if f is not None:
-            d_t, r_v = pose_change_between(start, gt[k])
+            d_t, r_v = pose_change_between(s0, gt[k])
             d_t, r_v = (d_t + [0.015, 0.0, 0.0], r_v) if f == "rotation" else (f * d_t, f * r_v)
             fast.net = Constant(encode_labels(d_t, r_v, dt_m, dr_rad))
-        fast.reset(fr[k], start)
+        fast.reset(fr[k], s0)
         got = fast.track(fr[k])
-        P = start
+        P = s0
         for _ in range(3):
             xa, xb = fast.tensors(*fast.inputs(fr[k], P[None]))
             with torch.inference_mode():
@@ -278,8 +280,30 @@ def test_best_step_keeps_the_estimate_where_the_depth_says_nothing():
     assert STEPS[best_step(obs, fits, mask, 0.02)] == "full"
     fits[1] = 1.004                            # the full and the half step fit alike: the half step
     assert STEPS[best_step(obs, fits, mask, 0.02)] == "half"
-    fits[2] = 1.004                            # and the rotation alone too: it, the later candidate
-    assert STEPS[best_step(obs, fits, mask, 0.02)] == "rotation"
+    fits[2] = 1.004                            # the rotation alone too, but it gains nothing over the
+    assert STEPS[best_step(obs, fits, mask, 0.02)] == "half"  # half step: not kept on a tie
+
+
+def test_the_rotation_alone_is_kept_only_where_the_pixels_support_it():
+    """Known answers for the significance rule of the rotation-alone candidate: a gain on every
+    pixel is kept; the same mean gain carried by a few pixels among many that favour the other
+    candidate is not (its mean over the 400 pixels beats the other candidates', the paired test
+    does not: a mean gain of 0.28 mm against 1.96 standard errors of 0.16 mm); with the rule off
+    (z 0) the lower mean wins."""
+    from sixdof.trackers.render_compare import STEPS, best_step
+
+    S = 20
+    obs = np.full((S, S), 1.0)
+    ren = np.full((len(STEPS), S, S), 1.0 + 0.01)   # every candidate 10 mm off ...
+    mask = np.ones((len(STEPS), S, S), bool)
+    ren[STEPS.index("rotation")] = 1.0 + 0.006       # ... but the rotation alone 6 mm: kept
+    assert STEPS[best_step(obs, ren, mask, 0.02)] == "rotation"
+    ren[STEPS.index("rotation")] = 1.0 + 0.0108      # 0.8 mm worse on most pixels ...
+    ren[STEPS.index("rotation"), :2, :] = 1.0        # ... and 10 mm better on 40 of 400
+    c_rot = (360 * 10.8 + 40 * 0.0) / 400
+    assert c_rot < 10.0                              # a lower mean cost ...
+    assert STEPS[best_step(obs, ren, mask, 0.02)] == "none"   # ... not significant: the tie of the rest
+    assert STEPS[best_step(obs, ren, mask, 0.02, rotation_z=0.0)] == "rotation"
 
 
 @pytest.fixture(scope="module")

@@ -75,6 +75,15 @@ def pose_sample_offsets(count: int, sigma_t_m: float, sigma_r_rad: float, seed: 
     return out
 
 
+def truncated_residuals(observed_m, rendered_m, truncation_m: float) -> np.ndarray:
+    r"""The per-pixel truncated depth residuals (K, S, S), metres, of K renders ``rendered_m``
+    against one observation ``observed_m`` (S, S): :math:`\min(|D_o(u) - D_k(u)|, \tau)`, and
+    :math:`\tau` where :math:`D_o(u) = 0` (no observed depth)."""
+    d_o = np.asarray(observed_m, np.float64)[None]
+    r = np.minimum(np.abs(d_o - np.asarray(rendered_m, np.float64)), float(truncation_m))
+    return np.where(d_o > 0, r, float(truncation_m))
+
+
 def truncated_depth_residual(observed_m, rendered_m, mask, truncation_m: float, min_pixels: int = 10) -> np.ndarray:
     r"""The mean truncated depth residual of each of K renders against one observation, in metres:
     over the render's object pixels :math:`M_k` (``mask`` (K, S, S)),
@@ -88,9 +97,7 @@ def truncated_depth_residual(observed_m, rendered_m, mask, truncation_m: float, 
     where :math:`|M_k|` < ``min_pixels``. The truncated residual of a robust registration cost
     (as in truncated-signed-distance fusion): a pixel off by more than :math:`\tau` says only that
     it does not fit."""
-    d_o = np.asarray(observed_m, np.float64)[None]
-    r = np.minimum(np.abs(d_o - np.asarray(rendered_m, np.float64)), float(truncation_m))
-    r = np.where(d_o > 0, r, float(truncation_m))
+    r = truncated_residuals(observed_m, rendered_m, truncation_m)
     m = np.asarray(mask, bool)
     n = m.reshape(len(m), -1).sum(axis=1)
     total = np.where(m, r, 0.0).reshape(len(m), -1).sum(axis=1)
@@ -116,14 +123,43 @@ def step_candidates(pose, new) -> np.ndarray:
     return np.stack([new, mean_pose(np.stack([pose, new])), rot, pose])
 
 
-def best_step(observed_m, rendered_m, mask, truncation_m: float) -> int:
-    """The index (into :data:`STEPS`) of the candidate whose render fits best
-    (:func:`truncated_depth_residual`); a tie goes to the later candidate, the smaller step
-    (:func:`step_candidates`' order ends with no step). Costs tie in practice only
-    where no pixel of any candidate fits (all count the truncation: the object hidden, as lego
-    behind a panel): the depth says nothing for a step there, so the estimate stays."""
+ROTATION_Z = 1.96  # the rotation alone must beat the best other candidate by this many standard errors
+
+
+def _lowest(c, among) -> int:
+    """The index in ``among`` of the lowest cost ``c``, a tie going to the later one."""
+    among = list(among)
+    return among[int(len(among) - 1 - np.argmin(np.asarray(c)[among][::-1]))]
+
+
+def best_step(observed_m, rendered_m, mask, truncation_m: float, rotation_z: float = ROTATION_Z) -> int:
+    r"""The index (into :data:`STEPS`) of the candidate of :func:`step_candidates` whose render
+    fits best (:func:`truncated_depth_residual`); a tie goes to the later candidate, the smaller
+    step (the order ends with no step). Costs tie in practice only where no pixel of any candidate
+    fits (all count the truncation: the object hidden, as lego behind a panel): the depth says
+    nothing for a step there, so the estimate stays.
+
+    The rotation alone (a candidate the network's own step does not make: its orientation with a
+    translation the network disagrees with) is kept only where the pixels support it: over the
+    union :math:`U` of its silhouette and that of the best other candidate :math:`j`, with
+    :math:`r_k(u)` the truncated residual (:func:`truncated_residuals`; :math:`\tau` outside
+    candidate k's silhouette), the per-pixel gain :math:`g(u) = r_j(u) - r_{rot}(u)` must have a
+    mean above ``rotation_z`` standard errors, :math:`\bar g > z\, s_g / \sqrt{|U|}` (a one-sided
+    test at 2.5 % for 1.96); else :math:`j` is kept. Where a quarter of the object is visible, a
+    turn decided by a few dozen pixels is as likely wrong as right (docs/tracking.md, "The rotation
+    alone as a candidate")."""
     c = truncated_depth_residual(observed_m, rendered_m, mask, truncation_m)
-    return int(len(c) - 1 - np.argmin(c[::-1]))
+    k = _lowest(c, range(len(c)))
+    ir = STEPS.index("rotation")
+    if k != ir or len(c) != len(STEPS):
+        return k
+    j = _lowest(c, [i for i in range(len(c)) if i != ir])
+    m = np.asarray(mask, bool)
+    r = np.where(m, truncated_residuals(observed_m, rendered_m, truncation_m), float(truncation_m))
+    g = (r[j] - r[ir])[m[ir] | m[j]]
+    if len(g) > 1 and g.mean() > rotation_z * g.std(ddof=1) / np.sqrt(len(g)):
+        return k
+    return j
 
 
 class DeepTracker(Tracker):
@@ -143,7 +179,8 @@ class DeepTracker(Tracker):
     step :math:`P'`, the half step :math:`\bar P(P, P')` (:func:`sixdof.geometry.mean_pose` of
     the two) and the full step's rotation alone :math:`[R' \mid t]` (:func:`step_candidates`), it
     keeps the one whose render fits the observation best (:func:`truncated_depth_residual`, all
-    rendered in the window of :math:`P`), a tie going to the later candidate of :data:`STEPS`.
+    rendered in the window of :math:`P`), a tie going to the later candidate of :data:`STEPS`;
+    the rotation alone only where its gain is significant (:func:`best_step`).
     The authors' tracker applies every step (``None``); the check keeps a step that makes the
     render fit the observed depth worse out of the estimate (docs/tracking.md, "The depth
     check"). :attr:`steps` counts the steps kept: ``full``, ``half``, ``rotation``, ``none``.

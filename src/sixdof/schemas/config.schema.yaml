@@ -406,7 +406,8 @@ properties:
         description: >-
           The deep trackers' check of each iteration's step against the observed depth: of the
           estimate, the network's full step, the half step and the full step's rotation alone
-          (the estimate's translation), keep the pose whose render fits the observed depth best (mean depth residual over the render's pixels, truncated at
+          (the estimate's translation; kept only where its per-pixel gain is significant), keep
+          the pose whose render fits the observed depth best (mean depth residual over the render's pixels, truncated at
           truncation_mm; sixdof.trackers.render_compare.DeepTracker, docs/tracking.md "The depth
           check"). Off by default, the authors' loop (config/paper.yaml); the same for every deep
           tracker of Table 3 (Ours and Garon and Lalonde 2017), so that the table compares

@@ -290,7 +290,7 @@ def test_the_rotation_alone_is_kept_only_where_the_pixels_support_it():
     candidate is not (its mean over the 400 pixels beats the other candidates', the paired test
     does not: a mean gain of 0.28 mm against 1.96 standard errors of 0.16 mm); with the rule off
     (z 0) the lower mean wins."""
-    from sixdof.trackers.render_compare import STEPS, best_step
+    from sixdof.trackers.render_compare import STEPS, best_step, truncated_depth_residual
 
     S = 20
     obs = np.full((S, S), 1.0)
@@ -300,8 +300,8 @@ def test_the_rotation_alone_is_kept_only_where_the_pixels_support_it():
     assert STEPS[best_step(obs, ren, mask, 0.02)] == "rotation"
     ren[STEPS.index("rotation")] = 1.0 + 0.0108      # 0.8 mm worse on most pixels ...
     ren[STEPS.index("rotation"), :2, :] = 1.0        # ... and 10 mm better on 40 of 400
-    c_rot = (360 * 10.8 + 40 * 0.0) / 400
-    assert c_rot < 10.0                              # a lower mean cost ...
+    c = truncated_depth_residual(obs, ren, mask, 0.02)
+    assert c[STEPS.index("rotation")] < np.delete(c, STEPS.index("rotation")).min()  # a lower mean cost ...
     assert STEPS[best_step(obs, ren, mask, 0.02)] == "none"   # ... not significant: the tie of the rest
     assert STEPS[best_step(obs, ren, mask, 0.02, rotation_z=0.0)] == "rotation"
 

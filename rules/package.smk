@@ -23,6 +23,7 @@ rule package_object:
         noise_mm=config["package"]["marker_noise_mm"],
         tol_m=config["package"]["visibility_tol_m"],
         edge_px=config["package"]["marker_edge_px"],
+        footprint_px=config["package"]["marker_footprint_px"],
         integration_ms=config["package"]["depth_integration_ms"],
         smooth_ms=config["calibration"]["gt_smooth_ms"],
         smooth_order=config["calibration"]["gt_smooth_order"],

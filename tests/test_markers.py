@@ -74,20 +74,89 @@ def test_telea_fills_holes_from_the_surroundings(rng):
     assert np.all(out[m] > 0) and np.abs(out[m] - 0.8).max() < 0.05
 
 
-def test_a_hole_beyond_the_first_ring_takes_the_render(rng):
+def test_beyond_the_first_ring_the_render_is_trusted(rng):
     """A time-of-flight sensor mixes surfaces only in pixels next to a depth step (ring 1): there a
-    disagreeing or missing measurement leaves a hole. In ring 2 a missing measurement is the
-    marker's hole and takes the render; a disagreeing one still leaves a hole."""
+    disagreeing or missing measurement leaves a hole. One pixel further in, without a footprint
+    test, a missing or disagreeing measurement (the marker's artefact) takes the render; a band two
+    pixels wide holes both rings."""
     true, rendered, meas, centre, patch = scene(rng)
     meas = meas.copy()
     meas[63, 20], meas[63, 21], meas[64, 20], meas[64, 21] = 0.0, 0.0, 1.5, 1.5
     uv = np.array([[20.0, 64.0]])
     fixed, _, _ = remove_markers(meas, rendered, uv, [True], window=10, noise_sigma_m=0.0)
-    assert fixed[63, 20] == 0.0 and fixed[63, 21] == pytest.approx(0.8)
-    assert fixed[64, 20] == 0.0 and fixed[64, 21] == 0.0
-    # a band one pixel wide is the first ring alone
-    fixed1, _, _ = remove_markers(meas, rendered, uv, [True], window=10, noise_sigma_m=0.0, edge_px=1)
-    assert fixed1[63, 20] == 0.0 and fixed1[64, 21] == pytest.approx(0.8)
+    assert fixed[63, 20] == 0.0 and fixed[64, 20] == 0.0
+    assert fixed[63, 21] == pytest.approx(0.8) and fixed[64, 21] == pytest.approx(0.8)
+    fixed2, _, _ = remove_markers(meas, rendered, uv, [True], window=10, noise_sigma_m=0.0, edge_px=2)
+    assert fixed2[63, 21] == 0.0 and fixed2[64, 21] == 0.0 and fixed2[63, 22] == pytest.approx(0.8)
+
+
+def test_the_footprint_test_finds_a_thin_gap_the_pixel_grid_misses():
+    """A slit 0.3 px wide through the object, at a slant: sampled once per pixel (the depth
+    image's own render) it is a dashed line; in a render 4 times finer it is whole. Every pixel
+    whose centre lies within the reach of the slit's axis is flagged (checked against the
+    distance to the line, a different computation), none beyond the square window's reach along
+    the line's normal (reach times the normal's L1 norm), give or take the slit's half-width, one
+    fine pixel and the samples' 1/8 px offset from the pixel centres."""
+    from sixdof.markers import FINE_SCALE, footprint_steps
+
+    s, H, W = FINE_SCALE, 40, 40
+    vf, uf = np.mgrid[0:H * s, 0:W * s]
+    # fine pixel -> coarse coordinates (coarse pixel centres at integers)
+    uc, vc = (uf + 0.5) / s - 0.5, (vf + 0.5) / s - 0.5
+    a, b, c = 1.0, -0.3, -12.0                        # the slit's axis: u - 0.3 v - 12 = 0
+    dist = lambda u, v: np.abs(a * u + b * v + c) / np.hypot(a, b)
+    fine = np.where(dist(uc, vc) < 0.15, 0.0, 0.8).astype(np.float32)
+    coarse = fine[(s - 1) // 2::s, (s - 1) // 2::s]  # one sample per pixel (near its centre)
+    rows, cols = np.mgrid[0:H, 0:W] * s + (s - 1) // 2
+    flagged = footprint_steps(fine, rows, cols, s, reach_px=1.25)
+    pv, pu = np.mgrid[0:H, 0:W]
+    d = dist(pu, pv)
+    inside = (pv > 3) & (pv < H - 4)                   # away from the image border
+    slack = 0.15 + 1.0 / s + 0.125
+    assert flagged[inside & (d <= 1.25 - slack)].all()
+    l1 = (abs(a) + abs(b)) / np.hypot(a, b)
+    assert not flagged[inside & (d > 1.25 * l1 + slack)].any()
+    # the pixel grid alone misses most of the slit: the dashes
+    assert (coarse[inside] == 0).sum() < 0.5 * inside[:, 0].sum()
+    assert not footprint_steps(np.full((40, 40), 0.8, np.float32), rows[:10, :10], cols[:10, :10], s).any()
+
+
+def test_fine_window_rays_land_where_the_finer_camera_projects_them():
+    """Each distorted pixel's ray, projected by the fine window's intrinsics (an independent
+    pinhole projection), lands on the fine pixel the window names for it."""
+    from sixdof.camera import PinholeToDistorted, undistort_pixels
+
+    intr = Intrinsics(365.0, 365.0, 255.0, 211.0, 512, 424, dist=(0.09, -0.27, 0.0, 0.0, 0.09))
+    mapper = PinholeToDistorted(intr)
+    rows, cols = slice(100, 130), slice(300, 341)
+    fine, (r, c) = mapper.fine_window(rows, cols, 4, 2.0)
+    vv, uu = np.mgrid[rows, cols]
+    xy = undistort_pixels(np.column_stack([uu.ravel(), vv.ravel()]).astype(np.float64), intr)
+    u_f = fine.fx * xy[:, 0] + fine.cx
+    v_f = fine.fy * xy[:, 1] + fine.cy
+    assert np.abs(u_f - c.ravel()).max() <= 0.5 + 1e-6 and np.abs(v_f - r.ravel()).max() <= 0.5 + 1e-6
+    # the margin: 2 pinhole pixels = 8 fine pixels on every side
+    assert c.min() >= 8 and r.min() >= 8 and c.max() <= fine.width - 9 and r.max() <= fine.height - 9
+
+
+def test_pixels_near_an_occluder_and_its_artefacts(rng):
+    """A panel 0.3 m in front covers the left part of a marker's window: the object pixels within
+    two pixels of it are edge pixels (a disagreeing measurement leaves a hole); the panel's own
+    pixels keep an agreeing measurement and lose an artefact spike."""
+    true, rendered, meas, centre, patch = scene(rng)
+    meas = meas.copy()
+    meas[:, :61] = 0.5 + rng.normal(0, 0.001, (128, 61)).astype(np.float32)
+    meas[64, 62], meas[64, 66] = 1.4, 1.4           # spikes 1 and 5 px from the panel
+    meas[66, 59] = 0.9                               # a spike on the panel
+    uv = np.array([[64.0, 64.0]])
+    fixed, mask, _ = remove_markers(meas, rendered, uv, [True], window=10, noise_sigma_m=0.0)
+    assert fixed[64, 62] == 0.0 and mask[64, 62]
+    assert fixed[64, 66] == pytest.approx(0.8)
+    assert fixed[66, 59] == 0.0 and mask[66, 59]
+    assert fixed[65, 59] == meas[65, 59] and not mask[65, 59]
+    # occluder_px = 0: only the occluder's artefact is handled
+    fixed0, _, _ = remove_markers(meas, rendered, uv, [True], window=10, noise_sigma_m=0.0, occluder_px=0)
+    assert fixed0[64, 62] == pytest.approx(0.8)
 
 
 def test_pixels_swept_by_a_moving_edge_are_edge_pixels(rng):

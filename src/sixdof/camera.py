@@ -286,6 +286,29 @@ class PinholeToDistorted:
         self.pinhole = Intrinsics(intr.fx, intr.fy, intr.cx + pad, intr.cy + pad, intr.width + 2 * pad, intr.height + 2 * pad)
         self.index = np.rint(v_p + pad).astype(np.int64) * self.pinhole.width + np.rint(u_p + pad).astype(np.int64)
         self.rays = np.column_stack([xy, np.ones(len(xy))]).reshape(intr.height, intr.width, 3).astype(np.float32)
+        # where each distorted pixel's ray meets the pinhole image (column, row; pixel centres at integers)
+        self.pinhole_uv = np.column_stack([u_p + pad, v_p + pad]).reshape(intr.height, intr.width, 2)
+
+    def fine_window(self, rows: slice, cols: slice, scale: int, margin_px: float):
+        """A render ``scale`` times finer than ``self.pinhole`` that covers the rays of the distorted
+        pixels ``[rows, cols]`` and ``margin_px`` pinhole pixels around them: ``(intrinsics,
+        (r, c))``, ``r``, ``c`` (integer arrays of the window's shape) the fine pixel on each ray.
+
+        A pinhole pixel centre :math:`u` (integer) spans :math:`[u - 1/2, u + 1/2)`; in the fine
+        image it is :math:`u_f = s (u + 1/2) - 1/2`, so the fine principal point is
+        :math:`s (c + 1/2) - 1/2` minus the window's origin and the focal lengths scale by
+        :math:`s`."""
+        s = int(scale)
+        uv = self.pinhole_uv[rows, cols].reshape(-1, 2) * s + (s - 1) / 2.0
+        lo = np.floor(uv.min(axis=0) - margin_px * s).astype(int)
+        hi = np.ceil(uv.max(axis=0) + margin_px * s).astype(int) + 1
+        p = self.pinhole
+        fine = Intrinsics(p.fx * s, p.fy * s, (p.cx + 0.5) * s - 0.5 - lo[0], (p.cy + 0.5) * s - 0.5 - lo[1],
+                          int(hi[0] - lo[0]), int(hi[1] - lo[1]))
+        shape = self.pinhole_uv[rows, cols].shape[:2]
+        c = (np.rint(uv[:, 0]).astype(np.int64) - lo[0]).reshape(shape)
+        r = (np.rint(uv[:, 1]).astype(np.int64) - lo[1]).reshape(shape)
+        return fine, (r, c)
 
     def __call__(self, img):
         """A ``self.pinhole`` image (H', W', ...) -> the distorted image (H, W, ...)."""

@@ -21,17 +21,19 @@ from .formats import read_json
 from .geometry import inverse, m_to_mm, mm_to_m, ms_to_s
 from .ground_truth import read_poses
 from .images import colourise_depth, write_png
-from .markers import inpaint_telea, remove_markers, swept_by_motion, visible_markers
+from .markers import FINE_SCALE, footprint_steps, inpaint_telea, marker_windows, remove_markers, swept_by_motion, visible_markers
 from .sequences import SequenceWriter, open_sequence
 
 
 def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, gt_table, mesh_path, out_zarr,
-                     out_markers_npz, out_sheet_png, window_px: int = 10, noise_mm: float = 1.0, visibility_tol_m: float = 0.01, edge_px: int = 2,
+                     out_markers_npz, out_sheet_png, window_px: int = 10, noise_mm: float = 1.0, visibility_tol_m: float = 0.01, edge_px: int = 1,
                      seed: int = 0, frames_per_shard: int = 16, config_hash: str = "", integration_ms: float = 12.0,
-                     smooth_ms: float = 0.0, smooth_order: int = 2) -> dict:
+                     smooth_ms: float = 0.0, smooth_order: int = 2, footprint_px: float = 1.25) -> dict:
     """Package one sequence (module docstring). ``integration_ms``: the span of one depth frame's
     exposure; where the ground truth moves during it, the pixels a moving edge swept are not
     trusted to the render in marker removal (:func:`sixdof.markers.swept_by_motion`).
+    ``footprint_px``: reach of the footprint test (:func:`sixdof.markers.footprint_steps`, on a
+    render :data:`sixdof.markers.FINE_SCALE` times finer over the markers' windows; 0 turns it off).
     ``smooth_ms``, ``smooth_order``: the ground truth's Vicon smoothing (:func:`sixdof.ground_truth.ground_truth`),
     for the poses at the depth frames."""
     from .capture import Chain
@@ -71,7 +73,8 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
              "provenance": {"raw": str(raw_dir), "kinect_calibration": read_json(kinect_json), "sync": read_json(sync_json),
                             "depth_correction": correction, "object_calibration": read_json(objcal_json),
                             "marker_removal": {"window_px": window_px, "noise_mm": noise_mm, "visibility_tol_m": visibility_tol_m,
-                                               "edge_px": edge_px, "integration_ms": integration_ms},
+                                               "edge_px": edge_px, "integration_ms": integration_ms,
+                                               "footprint_px": footprint_px, "fine_scale": FINE_SCALE},
                             "config_hash": config_hash}}
     attrs["provenance"]["kinect_calibration"].pop("delta_s", None)
     with SequenceWriter(out_zarr, n, calib.color, attrs, frames_per_shard,
@@ -90,8 +93,11 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
                     if not np.allclose(ends[0], ends[1], atol=1e-4):  # moved over 0.1 mm: render both ends
                         swept = swept_by_motion(*(mapper(r.render([(key, T)], mapper.pinhole, rgb=False).depth)
                                                   for T in ends))
+                foot = None
+                if vis.any() and footprint_px > 0:
+                    foot = _footprint(r, key, T_obj_dpt[i], mapper, uv[vis], window_px, footprint_px)
                 fixed, mask, windows = remove_markers(z, rendered, uv, vis, window_px, mm_to_m(noise_mm), rng,
-                                                      edge_px=edge_px, swept=swept)
+                                                      edge_px=edge_px, swept=swept, footprint=foot)
                 object_px[i], corrected_px[i] = int((rendered > 0).sum()), int(mask.sum())
                 if mask.sum() > best[0]:
                     best = (int(mask.sum()), z.copy(), fixed.copy(), mask.copy())
@@ -116,6 +122,22 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     _marker_sheet(out_sheet_png, *best[1:])
     share = float(corrected_px.sum() / max(1, object_px.sum()))
     return {"frames": n, "valid": int(valid.sum()), "corrected_share_of_object_px": share}
+
+
+def _footprint(renderer, key, T_obj_dpt, mapper, marker_px, window_px: int, reach_px: float):
+    """:func:`sixdof.markers.footprint_steps` over the bounding box of the markers' windows (the
+    fine render covers that box only), as a bool image of the depth camera's size."""
+    shape = mapper.intr.shape
+    boxes = [sl for sl in marker_windows(marker_px, shape, window_px) if sl is not None]
+    out = np.zeros(shape, bool)
+    if not boxes:
+        return out
+    rows = slice(min(b[0].start for b in boxes), max(b[0].stop for b in boxes))
+    cols = slice(min(b[1].start for b in boxes), max(b[1].stop for b in boxes))
+    fine, (r, c) = mapper.fine_window(rows, cols, FINE_SCALE, reach_px + 1.0)
+    depth = renderer.render([(key, T_obj_dpt)], fine, rgb=False).depth
+    out[rows, cols] = footprint_steps(depth, r, c, FINE_SCALE, reach_px)
+    return out
 
 
 def package_object_job(raw_dirs, gt_tables, kinect_json, sync_json, depth_json, objcal_json, mesh_path, out_stores,

@@ -206,8 +206,13 @@ properties:
       marker_edge_px:
         type: integer
         minimum: 0
-        default: 2
-        description: Width of the band along the render's depth edges (silhouette, self-occlusion steps) where a marker patch takes the render only if the measurement agrees with it within 2 cm, and becomes a hole otherwise (0 = trust the render everywhere, as the paper). Beyond the first ring (next to the step, where a time-of-flight sensor mixes the two surfaces) a pixel with no measurement takes the render too.
+        default: 1
+        description: Width of the band along the render's depth edges (silhouette, self-occlusion steps) where a marker patch takes the render only if the measurement agrees with it within 1 cm, and becomes a hole otherwise (0 = trust the render everywhere, as the paper). A time-of-flight sensor mixes two surfaces in the pixels next to a depth step.
+      marker_footprint_px:
+        type: number
+        minimum: 0
+        default: 1.25
+        description: Reach (depth-camera pixels, either side of a pixel's ray) of the footprint test of marker removal, on a render 4 times finer over the markers' windows; a pixel whose footprint holds a depth step over 5 cm is treated like a band pixel of marker_edge_px. One pixel for the sensor's mixing neighbourhood plus a quarter for the ground truth's sub-pixel error; it finds the thin see-through gaps that one sample per pixel misses. 0 turns it off.
       depth_integration_ms:
         type: number
         minimum: 0

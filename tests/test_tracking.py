@@ -306,6 +306,33 @@ def test_the_rotation_alone_is_kept_only_where_the_pixels_support_it():
     assert STEPS[best_step(obs, ren, mask, 0.02, rotation_z=0.0)] == "rotation"
 
 
+def test_a_mostly_hidden_estimate_keeps_its_translation():
+    """Known answers for the heavy-occlusion rule: a panel hides 75 % of the estimate's pixels and
+    the network's full step slides the silhouette so that the visible sliver fits a surface
+    exactly (15 mm closer than the estimate's render). On the mean cost the step wins; with three
+    quarters of the object hidden the check keeps the translation: the estimate, or the rotation
+    alone where it gains significantly on the estimate. Above 1 the rule is off."""
+    from sixdof.trackers.render_compare import STEPS, best_step, hidden_share, truncated_depth_residual
+
+    S = 20
+    obs = np.full((S, S), 1.015)
+    obs[:15] = 0.7                                   # the panel, 30 cm in front
+    ren = np.full((len(STEPS), S, S), 1.0)
+    mask = np.ones((len(STEPS), S, S), bool)
+    ren[STEPS.index("full"), 15:] = 1.015            # the full step fits the sliver
+    none = STEPS.index("none")
+    assert hidden_share(obs, ren[none], mask[none], 0.02) == pytest.approx(0.75)
+    c = truncated_depth_residual(obs, ren, mask, 0.02)
+    assert np.argmin(c) == STEPS.index("full")       # the lowest mean cost ...
+    assert STEPS[best_step(obs, ren, mask, 0.02)] == "none"   # ... but three quarters hidden
+    assert STEPS[best_step(obs, ren, mask, 0.02, hidden=1.5)] == "full"
+    ren[STEPS.index("rotation"), 15:] = 1.015        # the rotation alone fits it too: significant
+    assert STEPS[best_step(obs, ren, mask, 0.02)] == "rotation"
+    obs[:15] = 1.0                                    # nothing hidden: the rule does not apply
+    assert hidden_share(obs, ren[none], mask[none], 0.02) == 0.0
+    assert STEPS[best_step(obs, ren, mask, 0.02)] == "full"   # the rotation ties it: no gain, the full step
+
+
 @pytest.fixture(scope="module")
 def dog_pairs(data_dir, tmp_path_factory):
     """A pair store of dog at the Tan et al. forest's default sampling (uniform, 20 mm, 10 deg),

@@ -124,6 +124,17 @@ def step_candidates(pose, new) -> np.ndarray:
 
 
 ROTATION_Z = 1.96  # the rotation alone must beat the best other candidate by this many standard errors
+HIDDEN_SHARE = 0.5  # where this share of the estimate's pixels is hidden, its translation stays
+
+
+def hidden_share(observed_m, rendered_m, mask, truncation_m: float) -> float:
+    r"""The share of a render's object pixels (``mask`` (S, S)) that something hides: the
+    observed depth :math:`D_o` lies more than :math:`\tau` (``truncation_m``) in front of the
+    render's :math:`D`, :math:`0 < D_o(u) < D(u) - \tau`; 0 for an empty mask."""
+    m = np.asarray(mask, bool)
+    d_o = np.asarray(observed_m, np.float64)
+    front = m & (d_o > 0) & (d_o < np.asarray(rendered_m, np.float64) - float(truncation_m))
+    return float(front.sum() / m.sum()) if m.any() else 0.0
 
 
 def _lowest(c, among) -> int:
@@ -132,7 +143,8 @@ def _lowest(c, among) -> int:
     return among[int(len(among) - 1 - np.argmin(np.asarray(c)[among][::-1]))]
 
 
-def best_step(observed_m, rendered_m, mask, truncation_m: float, rotation_z: float = ROTATION_Z) -> int:
+def best_step(observed_m, rendered_m, mask, truncation_m: float, rotation_z: float = ROTATION_Z,
+              hidden: float = HIDDEN_SHARE) -> int:
     r"""The index (into :data:`STEPS`) of the candidate of :func:`step_candidates` whose render
     fits best (:func:`truncated_depth_residual`); a tie goes to the later candidate, the smaller
     step (the order ends with no step). Costs tie in practice only where no pixel of any candidate
@@ -147,13 +159,27 @@ def best_step(observed_m, rendered_m, mask, truncation_m: float, rotation_z: flo
     mean above ``rotation_z`` standard errors, :math:`\bar g > z\, s_g / \sqrt{|U|}` (a one-sided
     test at 2.5 % for 1.96); else :math:`j` is kept. Where a quarter of the object is visible, a
     turn decided by a few dozen pixels is as likely wrong as right (docs/tracking.md, "The rotation
-    alone as a candidate")."""
+    alone as a candidate").
+
+    Where at least ``hidden`` of the estimate's pixels are hidden (:func:`hidden_share`: a panel,
+    a hand in front), the translation stays: the candidates are the rotation alone (under the same
+    test, against the estimate) and the estimate. What is left visible there is a sliver of the
+    object beside the table, the wall and the occluder's edge, and a step that slides the
+    silhouette onto a surface at the object's depth fits more pixels than the truth does: on dog's
+    75 % occlusion sequences the network's steps were kept 25-100 mm off with a significant gain
+    (docs/tracking.md, "Heavy occlusion: the translation stays"). ``hidden`` above 1 turns
+    this off."""
     c = truncated_depth_residual(observed_m, rendered_m, mask, truncation_m)
-    k = _lowest(c, range(len(c)))
-    ir = STEPS.index("rotation")
-    if k != ir or len(c) != len(STEPS):
+    if len(c) != len(STEPS):
+        return _lowest(c, range(len(c)))
+    ir, none = STEPS.index("rotation"), STEPS.index("none")
+    among = list(range(len(c)))
+    if hidden_share(observed_m, rendered_m[none], mask[none], truncation_m) >= hidden:
+        among = [ir, none]
+    k = _lowest(c, among)
+    if k != ir:
         return k
-    j = _lowest(c, [i for i in range(len(c)) if i != ir])
+    j = _lowest(c, [i for i in among if i != ir])
     m = np.asarray(mask, bool)
     r = np.where(m, truncated_residuals(observed_m, rendered_m, truncation_m), float(truncation_m))
     g = (r[j] - r[ir])[m[ir] | m[j]]
@@ -180,8 +206,8 @@ class DeepTracker(Tracker):
     the two) and the full step's rotation alone :math:`[R' \mid t]` (:func:`step_candidates`), it
     keeps the one whose render fits the observation best (:func:`truncated_depth_residual`, all
     rendered in the window of :math:`P`), a tie going to the later candidate of :data:`STEPS`;
-    the rotation alone only where its gain is significant (:func:`best_step`).
-    The authors' tracker applies every step (``None``); the check keeps a step that makes the
+    the rotation alone only where its gain is significant, and no translation where most of the
+    object is hidden (:func:`best_step`). The authors' tracker applies every step (``None``); the check keeps a step that makes the
     render fit the observed depth worse out of the estimate (docs/tracking.md, "The depth
     check"). :attr:`steps` counts the steps kept: ``full``, ``half``, ``rotation``, ``none``.
 

@@ -207,9 +207,9 @@ class DeepTracker(Tracker):
     keeps the one whose render fits the observation best (:func:`truncated_depth_residual`, all
     rendered in the window of :math:`P`), a tie going to the later candidate of :data:`STEPS`;
     the rotation alone only where its gain is significant, and no translation where most of the
-    object is hidden (:func:`best_step`). The authors' tracker applies every step (``None``); the check keeps a step that makes the
-    render fit the observed depth worse out of the estimate (docs/tracking.md, "The depth
-    check"). :attr:`steps` counts the steps kept: ``full``, ``half``, ``rotation``, ``none``.
+    object is hidden (:func:`best_step`). The authors' tracker applies every step (``None``); the
+    check keeps a step that makes the render fit the observed depth worse out of the estimate
+    (docs/tracking.md, "The depth check"). :attr:`steps` counts the steps kept: ``full``, ``half``, ``rotation``, ``none``.
 
     Two savings leave the result unchanged. An iteration's inputs depend only on the frame and the
     estimate, so once the check keeps no step the frame's remaining iterations would repeat it:

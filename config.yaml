@@ -56,7 +56,8 @@ models:
 evaluate:
   # every deep tracker keeps, of its estimate, the network's step, the half step and the step's
   # rotation alone (where its gain is significant), the pose whose render fits the observed depth
-  # best (the authors: every step; docs/tracking.md "The depth check")
+  # best, and no translation where half of the estimate is hidden (the authors: every step;
+  # docs/tracking.md "The depth check")
   depth_check: {enabled: true, truncation_mm: 20}
   # one prediction per iteration, as the authors: with the depth check, averaging 4 poses about the
   # estimate (count 4, 5 mm, 5 deg: the jitter fix before it) bought no jitter and ran under 25 fps

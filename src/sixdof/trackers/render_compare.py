@@ -97,7 +97,11 @@ def truncated_depth_residual(observed_m, rendered_m, mask, truncation_m: float, 
     where :math:`|M_k|` < ``min_pixels``. The truncated residual of a robust registration cost
     (as in truncated-signed-distance fusion): a pixel off by more than :math:`\tau` says only that
     it does not fit."""
-    r = truncated_residuals(observed_m, rendered_m, truncation_m)
+    return _mean_over_masks(truncated_residuals(observed_m, rendered_m, truncation_m), mask, min_pixels)
+
+
+def _mean_over_masks(r, mask, min_pixels: int = 10) -> np.ndarray:
+    """(K,) the mean of residuals ``r`` (K, S, S) over each ``mask`` (K, S, S); inf under ``min_pixels``."""
     m = np.asarray(mask, bool)
     n = m.reshape(len(m), -1).sum(axis=1)
     total = np.where(m, r, 0.0).reshape(len(m), -1).sum(axis=1)
@@ -169,7 +173,8 @@ def best_step(observed_m, rendered_m, mask, truncation_m: float, rotation_z: flo
     75 % occlusion sequences the network's steps were kept 25-100 mm off with a significant gain
     (docs/tracking.md, "Heavy occlusion: the translation stays"). ``hidden`` above 1 turns
     this off."""
-    c = truncated_depth_residual(observed_m, rendered_m, mask, truncation_m)
+    res = truncated_residuals(observed_m, rendered_m, truncation_m)
+    c = _mean_over_masks(res, mask)                 # truncated_depth_residual, the residuals kept
     if len(c) != len(STEPS):
         return _lowest(c, range(len(c)))
     ir, none = STEPS.index("rotation"), STEPS.index("none")
@@ -181,7 +186,7 @@ def best_step(observed_m, rendered_m, mask, truncation_m: float, rotation_z: flo
         return k
     j = _lowest(c, [i for i in among if i != ir])
     m = np.asarray(mask, bool)
-    r = np.where(m, truncated_residuals(observed_m, rendered_m, truncation_m), float(truncation_m))
+    r = np.where(m, res, float(truncation_m))
     g = (r[j] - r[ir])[m[ir] | m[j]]
     if len(g) > 1 and g.mean() > rotation_z * g.std(ddof=1) / np.sqrt(len(g)):
         return k
@@ -209,7 +214,8 @@ class DeepTracker(Tracker):
     the rotation alone only where its gain is significant, and no translation where most of the
     object is hidden (:func:`best_step`). The authors' tracker applies every step (``None``); the
     check keeps a step that makes the render fit the observed depth worse out of the estimate
-    (docs/tracking.md, "The depth check"). :attr:`steps` counts the steps kept: ``full``, ``half``, ``rotation``, ``none``.
+    (docs/tracking.md, "The depth check"). :attr:`steps` counts the steps kept: ``full``,
+    ``half``, ``rotation``, ``none``.
 
     Two savings leave the result unchanged. An iteration's inputs depend only on the frame and the
     estimate, so once the check keeps no step the frame's remaining iterations would repeat it:

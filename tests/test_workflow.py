@@ -221,6 +221,49 @@ def test_the_fine_tuning_study_scores_a_model_of_a_finished_run(tiny_run, tmp_pa
     assert proc.returncode == 2 and "no packaged sequence" in proc.stderr and "dragon" in proc.stderr
 
 
+@pytest.mark.workflow
+def test_the_resolution_study_scores_held_out_pairs_and_captured_steps(tiny_run, tmp_path):
+    """scripts/study_resolution.py on the tiny run: the held-out split is the model's own (its
+    no-step residuals are the split's true turns, recomputed here from the labels with scipy),
+    a store the model never trained on is scored whole, and the captured steps are counted."""
+    import subprocess
+    import sys
+
+    from scipy.spatial.transform import Rotation
+
+    from sixdof.closed_loop import validation_mask
+    from sixdof.synth import open_pairs
+
+    root = Path(__file__).resolve().parents[1]
+    store = "results/synth/lego-paper-dt30-dr20.zarr"
+    out = tmp_path / "res.json"
+    proc = subprocess.run([sys.executable, str(root / "scripts/study_resolution.py"), "--run", str(tiny_run), "--store", store,
+                           "--models", "specific_lego", "garon2017_lego", "--sequences", "occlusion_0", "--json", str(out)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    res = json.loads(out.read_text())
+    g = open_pairs(tiny_run / store)
+    n, spec = int(g.attrs["n_pairs"]), g.attrs["spec"]
+    tr = json.loads((tiny_run / "results/models/specific_lego/model.json").read_text())["training"]
+    val = validation_mask(n, tr["seed"], tr["stores"].index(store), tr["val_fraction"])
+    turns = np.rad2deg(Rotation.from_rotvec(np.asarray(g["label"][:], np.float64)[val, 3:] * np.deg2rad(spec["dr_deg"])).magnitude())
+    spec_res = res["held_out"]["specific_lego"]
+    assert spec_res["split"] == "validation split" and spec_res["pairs"] == int(val.sum())
+    for b, lo, hi in zip(spec_res["bins"], (0, 3, 6, 10, 20), (3, 6, 10, 20, np.inf)):
+        inside = turns[(turns >= lo) & (turns < hi)]
+        assert b["pairs"] == len(inside)
+        if len(inside):
+            assert np.isclose(b["no_step_deg"], np.median(inside), atol=1e-6) and b["residual_deg"] >= 0
+    garon = res["held_out"]["garon2017_lego"]
+    assert garon["split"] == "never trained on" and garon["pairs"] == n
+    rows = res["captured"]["specific_lego"]
+    assert [r["sequence"] for r in rows] == ["occlusion_0"] and rows[0]["frames"] > 0
+    assert 0 <= rows[0]["rotation_helps"] <= 1 and -1 <= rows[0]["cos"] <= 1
+    proc = subprocess.run([sys.executable, str(root / "scripts/study_resolution.py"), "--run", str(tiny_run), "--store", store,
+                           "--models", "specific_lego", "--lag", "0"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "--lag must be at least 1" in proc.stderr
+
+
 def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):
     (workdir / "real.yaml").write_text(f"capture:\n  source: {tmp_path}\n")
     proc = run_snakemake(["simulate", "-n", "--configfile", "real.yaml"], cwd=workdir)

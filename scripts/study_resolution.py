@@ -1,0 +1,190 @@
+#!/usr/bin/env python
+"""How small a pose change can a trained network see? Two measures, on a finished run's models.
+
+1. **Held-out pairs.** One network step on pairs the model did not train on: the pairs of a
+   ``--store`` that are in the model's validation split when the model trained on that store
+   (``training.seed``, ``training.val_fraction``, the store's place in ``training.stores``:
+   :func:`sixdof.closed_loop.validation_mask`), every pair of it otherwise. With the predicted
+   pose change :math:`(\\Delta t_p, \\Delta R_p)` and the pair's :math:`(\\Delta t, \\Delta R)`,
+   the residuals are :math:`\\lVert \\Delta t_p - \\Delta t \\rVert` (mm) and the geodesic angle
+   of :math:`\\Delta R_p^T \\Delta R` (degrees): :func:`sixdof.metrics.pose_errors` of the two
+   changes applied to the identity (:func:`sixdof.geometry.apply_pose_change`). They are binned
+   by the true rotation angle, next to the residual of predicting no change (the true change's
+   own size): where the network's residual is above that, a tracker that keeps its estimate does
+   better than one that takes the step.
+2. **Captured frames** (``--sequences``). On the run's packaged sequences of the store's object,
+   one network step from the ground truth ``--lag`` frames back (1: the previous frame, the
+   start a tracker has that followed the object exactly; more: the start of one that stood
+   still that long; frames whose ground truth and that frame's are valid): the predicted turn,
+   the true turn between the two poses, the cosine between their rotation vectors, and the share
+   of steps that bring the rotation (translation) nearer to the frame's ground truth than the
+   start is.
+
+It reads the benchmark's sequences, so it is a study tool, never a stage of the workflow
+(docs/tracking.md, "The rotation floor"):
+
+    .venv/bin/python scripts/study_resolution.py --run /path/to/run --store results/synth/dragon-paper-dt30-dr20.zarr \\
+        --models specific_dragon garon2017_dragon generic --sequences occlusion_0 occlusion_h_45 occlusion_v_45
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+BINS_DEG = (0.0, 3.0, 6.0, 10.0, 20.0, np.inf)   # true rotation angle bins of the held-out table
+BIN_NAMES = [f"[{lo:g}, {hi:g})" for lo, hi in zip(BINS_DEG[:-1], BINS_DEG[1:])]
+SMALL_DT_MM = 10.0                               # translation residual over pairs moving less than this
+
+
+def held_out(model_dir: Path, run: Path, store: Path, threads: int) -> dict:
+    """Residuals of one step of the model on the held-out pairs of ``store`` (module docstring, 1)."""
+    import torch
+
+    from sixdof.closed_loop import validation_mask
+    from sixdof.geometry import apply_pose_change
+    from sixdof.metrics import pose_errors
+    from sixdof.synth import decode_labels, open_pairs
+    from sixdof.training import input_tensors, load_model
+
+    torch.set_num_threads(threads)
+    net, meta = load_model(model_dir)
+    tr = meta["training"]
+    stores = [str((run / s).resolve()) for s in tr["stores"]]
+    g = open_pairs(store)
+    n = int(g.attrs["n_pairs"])
+    spec = g.attrs["spec"]
+    if str(store.resolve()) in stores:
+        keep = validation_mask(n, tr["seed"], stores.index(str(store.resolve())), tr["val_fraction"])
+        split = "validation split"
+    else:
+        keep = np.ones(n, bool)
+        split = "never trained on"
+    preds, labels = [], []
+    with torch.inference_mode():
+        for start in range(0, n, 512):  # contiguous blocks, the held-out rows kept
+            sl, k = slice(start, min(n, start + 512)), keep[start:start + 512]
+            if not k.any():
+                continue
+            xa, xb = input_tensors(*(g[a][sl][k] for a in ("rgb_a", "depth_a", "rgb_b", "depth_b")),
+                                   meta["mean"], meta["std"], "cpu")
+            preds.append(net(xa, xb).numpy())
+            labels.append(g["label"][sl][k])
+    dt_p, rv_p = decode_labels(np.concatenate(preds), meta["dt_m"], np.deg2rad(meta["dr_deg"]))
+    dt_y, rv_y = decode_labels(np.concatenate(labels), spec["dt_m"], np.deg2rad(spec["dr_deg"]))
+    eye = np.repeat(np.eye(4)[None], int(keep.sum()), 0)
+    true = apply_pose_change(eye, dt_y, rv_y)
+    res_mm, res_deg = pose_errors(apply_pose_change(eye, dt_p, rv_p), true)
+    size_mm, size_deg = pose_errors(eye, true)
+    rows = []
+    for name, lo, hi in zip(BIN_NAMES, BINS_DEG[:-1], BINS_DEG[1:]):
+        s = (size_deg >= lo) & (size_deg < hi)
+        rows.append({"bin": name, "pairs": int(s.sum()),
+                     "residual_deg": float(np.median(res_deg[s])) if s.any() else float("nan"),
+                     "no_step_deg": float(np.median(size_deg[s])) if s.any() else float("nan")})
+    small = size_mm < SMALL_DT_MM
+    return {"split": split, "pairs": int(keep.sum()), "bins": rows,
+            "small_dt_residual_mm": float(np.median(res_mm[small])) if small.any() else float("nan"),
+            "small_dt_no_step_mm": float(np.median(size_mm[small])) if small.any() else float("nan")}
+
+
+def captured(model_dir: Path, run: Path, obj: str, sequences, threads: int, lag: int = 1) -> list:
+    """One step of the model from the ground truth ``lag`` frames back on captured frames (module
+    docstring, 2); one row per sequence."""
+    import torch
+    import yaml
+    from snakemake.utils import validate
+
+    from sixdof.formats import read_json
+    from sixdof.geometry import pose_change_between
+    from sixdof.metrics import pose_errors
+    from sixdof.objects import read_objects_sheet
+    from sixdof.protocols import sequence_frames
+    from sixdof.sequences import open_sequence
+    from sixdof.trackers.render_compare import DeepTracker
+
+    torch.set_num_threads(threads)
+    cfg = yaml.safe_load((run / "config.yaml").read_text())
+    validate(cfg, str(Path(__file__).resolve().parents[1] / "src/sixdof/schemas/config.schema.yaml"))
+    sheet = read_objects_sheet(run / cfg["objects_sheet"])
+    width_m = read_json(run / f"results/objects/{obj}/model_info.json")["width_m"]
+    tracker = DeepTracker(model_dir, run / sheet.loc[obj, "mesh_path"], width_m, iterations=1)
+    rows = []
+    for name in sequences:
+        path = run / "results/sequences" / obj / f"{name}.zarr"
+        if not path.is_dir():
+            raise SystemExit(f"{path}: no packaged sequence {name} of {obj} in this run")
+        seq = open_sequence(path)
+        gt, valid = seq.poses, seq.valid
+        turn, true_turn, cos, rot_helps, t_helps = [], [], [], [], []
+        for f in sequence_frames(seq):
+            i = f.index
+            if i < lag or not (valid[i] and valid[i - lag]):
+                continue
+            start = gt[i - lag]
+            new, _ = tracker.predict(f, start)
+            _, rv_p = pose_change_between(start, new)
+            _, rv_y = pose_change_between(start, gt[i])
+            turn.append(np.rad2deg(np.linalg.norm(rv_p)))
+            true_turn.append(np.rad2deg(np.linalg.norm(rv_y)))
+            cos.append(float(rv_p @ rv_y / max(np.linalg.norm(rv_p) * np.linalg.norm(rv_y), 1e-12)))
+            stay_mm, stay_deg = pose_errors(start, gt[i])
+            step_mm, step_deg = pose_errors(new, gt[i])
+            rot_helps.append(step_deg < stay_deg)
+            t_helps.append(step_mm < stay_mm)
+        rows.append({"sequence": name, "frames": len(turn), "turn_deg": float(np.median(turn)),
+                     "true_turn_deg": float(np.median(true_turn)), "cos": float(np.median(cos)),
+                     "rotation_helps": float(np.mean(rot_helps)), "translation_helps": float(np.mean(t_helps))})
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--run", required=True, help="a finished run's directory")
+    ap.add_argument("--store", required=True, help="a pair store of the run (relative to --run)")
+    ap.add_argument("--models", nargs="+", required=True, help="model folders under results/models of the run, or paths")
+    ap.add_argument("--sequences", nargs="*", default=[], help="packaged sequences of the store's object")
+    ap.add_argument("--lag", type=int, default=1, help="captured frames: start from the ground truth this many frames back")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--json", help="also write the figures to this JSON file")
+    a = ap.parse_args()
+    if a.lag < 1:
+        ap.error(f"--lag must be at least 1, got {a.lag}")
+    run = Path(a.run).resolve()
+    store = run / a.store
+    if not store.is_dir():
+        ap.error(f"{store}: no pair store")
+    from sixdof.synth import open_pairs
+
+    obj = open_pairs(store).attrs["object"]
+    heads = [f"rotation {b} deg" for b in BIN_NAMES]
+    print(f"Held-out pairs of {a.store} ({obj}): median residual of one network step, degrees "
+          f"(in brackets: of no step); translation residual over pairs moving under {SMALL_DT_MM:g} mm\n")
+    print("| model | pairs | " + " | ".join(heads) + " | translation mm |")
+    print("|---|---|" + "---|" * len(heads) + "---|")
+    out = {"store": a.store, "object": obj, "lag": a.lag, "held_out": {}, "captured": {}}
+    for m in a.models:
+        model = Path(m) if Path(m).is_dir() else run / "results/models" / m
+        h = out["held_out"][m] = held_out(model, run, store, a.threads)
+        cells = [f"{r['residual_deg']:.2f} ({r['no_step_deg']:.2f}), n {r['pairs']}" for r in h["bins"]]
+        print(f"| {m} | {h['pairs']} ({h['split']}) | " + " | ".join(cells)
+              + f" | {h['small_dt_residual_mm']:.1f} ({h['small_dt_no_step_mm']:.1f}) |")
+    if a.sequences:
+        print(f"\nCaptured frames of {obj}: one network step from the ground truth {a.lag} frame(s) back (medians; "
+              "helps: the share of steps nearer the frame's ground truth than their start)\n")
+        print("| model | sequence | frames | predicted turn deg | true turn deg | cosine | rotation helps | translation helps |")
+        print("|---|---|---|---|---|---|---|---|")
+        for m in a.models:
+            model = Path(m) if Path(m).is_dir() else run / "results/models" / m
+            out["captured"][m] = captured(model, run, obj, a.sequences, a.threads, a.lag)
+            for r in out["captured"][m]:
+                print(f"| {m} | {r['sequence']} | {r['frames']} | {r['turn_deg']:.2f} | {r['true_turn_deg']:.2f} | "
+                      f"{r['cos']:+.2f} | {100 * r['rotation_helps']:.0f} % | {100 * r['translation_helps']:.0f} % |")
+    if a.json:
+        Path(a.json).write_text(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()

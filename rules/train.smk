@@ -115,17 +115,18 @@ rule train:
         "results/reports/models.md",
 
 
-# The pretrained generic model (config/pretrain.yaml): the model and its provenance, to copy into
-# data/pretrained/ (README, "Pretrained model"); train.init: pretrained starts from it.
+# A pretrained model (config/pretrain.yaml: generic; config/pretrain_garon2017.yaml:
+# garon2017_generic): the model and its provenance, to copy into data/pretrained/ (README,
+# "Pretrained model"); train.init: pretrained starts from it.
 rule export_pretrained:
     input:
-        "results/models/generic",
+        "results/models/{pretrained}",
     output:
-        directory("results/pretrained/generic"),
+        directory("results/pretrained/{pretrained}"),
     params:
         config_files=lambda wc: [str(f) for f in workflow.configfiles],
     log:
-        "logs/train/export_pretrained.log",
+        "logs/train/export_pretrained_{pretrained}.log",
     threads: 1
     resources:
         mem_mb=500,
@@ -138,4 +139,4 @@ rule export_pretrained:
 
 rule pretrain:
     input:
-        "results/pretrained/generic",
+        expand("results/pretrained/{pretrained}", pretrained=PRETRAINED_MODELS),

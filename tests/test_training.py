@@ -195,6 +195,40 @@ def test_a_pretrained_plan_fine_tunes_and_uses_the_generic_model():
                                                        ["a", "b"], ["x", "y"]).values())
 
 
+def test_the_2017_baseline_is_fine_tuned_from_its_own_pretrained_model_when_given_one():
+    from sixdof.plan import tracker_plan
+
+    synth = {"sampler": "paper", "dt_mm": 30, "dr_deg": 20}
+    hands = {"probability": 0.75, "palm_mm": [0, 120]}
+    train_cfg = {"architecture": "garon2018", "width": 0.25, "lr": 1e-3, "finetune_lr": 3e-4, "init": "pretrained",
+                 "pretrained": "data/pretrained/generic", "finetune_hands": hands}
+    g17 = {**MODELS["garon2017"], "pretrained": "data/pretrained/garon2017"}
+    models = {"specific": True, "multi": False, "generic": True, "loo": False, "sweep": {}, "garon2017": g17}
+    plan = model_plan(models, synth, train_cfg, ["a", "b"], ["x", "y"])
+    for o in "ab":
+        m = plan[f"garon2017_{o}"]
+        # the specific model's recipe (start, rate, hands), the 2017 network and sampler
+        assert m["init"] == "data/pretrained/garon2017" and m["lr"] == 3e-4 and m["hands"] == {"bank": HAND_BANK, **hands}
+        assert m["network"] == {"architecture": "garon2017", "width": 1.0} and m["objects"] == [o]
+        assert m["datasets"] == [dataset_name(o, "uniform2017", 20, 10)]
+        assert {k: v for k, v in m.items() if k not in ("init", "datasets", "network", "objects", "role")} == \
+            {k: v for k, v in plan[f"specific_{o}"].items() if k not in ("init", "datasets", "network", "objects", "role")}
+    # no pretrained 2017 model, or training from scratch: random weights at its own rate, no hands
+    for cfg_models, cfg_train in (({**models, "garon2017": MODELS["garon2017"]}, train_cfg),
+                                  (models, {**train_cfg, "init": "scratch"})):
+        m = model_plan(cfg_models, synth, cfg_train, ["a", "b"], ["x", "y"])["garon2017_a"]
+        assert "init" not in m and "hands" not in m and m["lr"] == 0.005
+    # the pretrained start itself: the others only, the 2017 network and sampler, from random
+    # weights; never a tracker of the tables
+    pre = model_plan({**models, "specific": False, "generic": False, "garon2017": {**g17, "enabled": False, "generic": True}},
+                     synth, {**train_cfg, "init": "scratch"}, ["a", "b"], ["x", "y"])
+    assert list(pre) == ["garon2017_generic"]
+    assert pre["garon2017_generic"]["datasets"] == [dataset_name(o, "uniform2017", 20, 10) for o in "xy"]
+    assert pre["garon2017_generic"]["lr"] == 0.005 and "init" not in pre["garon2017_generic"]
+    ev = {"tan2015": {"enabled": False}, "icp": {"enabled": False}, "custom": {}, "external": {}, "sanity": []}
+    assert "garon2017_generic" not in json.dumps(tracker_plan(ev, pre, ["a", "b"]))
+
+
 def test_the_occluder_enters_the_training_hash_only_when_used():
     from sixdof.hashing import config_hash
     from sixdof.training import training_config

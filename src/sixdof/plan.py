@@ -96,7 +96,9 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
     - ``loo_<o>``: every object except o (leave-one-out generic);
     - ``sweep_dt<mm>_dr<deg>_<o>``: Table 2, Dt and Dr varied one at a time, the other at its
       lowest value;
-    - ``garon2017_<o>``: the 2017 network and sampler.
+    - ``garon2017_<o>``: the 2017 network and sampler;
+    - ``garon2017_generic`` (``models.garon2017.generic``): the 2017 network and sampler on the
+      others only, the pretrained start of the ``garon2017_<o>`` models (config/pretrain_garon2017.yaml).
     Models share per-object stores, so adding an object reruns only the models that see it.
 
     Each model's ``max_pairs_per_epoch`` is ``train.max_pairs_per_epoch`` (None: every pair).
@@ -120,8 +122,14 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
     and the holding hands of models trained from random weights; off by default; both were
     measured and rejected for the pretrained generic model: docs/training_pairs.md) when their
     probability is above 0; the Table 2 sweep and the 2017 baseline keep the paper's
-    recipe. The 2017 baseline is trained from random weights either way (there is no
-    pretrained model of its network)."""
+    recipe.
+
+    The 2017 baseline ``garon2017_<o>`` is fine-tuned as the specific models are (``init`` =
+    ``models.garon2017.pretrained``, ``train.finetune_lr``, the fine-tuning occluder and hands)
+    where ``train.init`` is ``pretrained`` and ``models.garon2017.pretrained`` names a pretrained
+    model of its network; else it is trained from random weights at ``models.garon2017.lr``
+    (trained so on the default run's 8,100 samples, its network learnt no rotation:
+    docs/tracking.md, "A pretrained start for the 2017 baseline")."""
     s = synth_cfg
     base = (s["sampler"], s["dt_mm"], s["dr_deg"])
     net = {"architecture": train_cfg["architecture"], "width": train_cfg["width"]}
@@ -183,10 +191,18 @@ def model_plan(models_cfg: dict, synth_cfg: dict, train_cfg: dict, benchmark: li
             for dt, dr in settings:
                 add(f"sweep_dt{dt}_dr{dr}_{o}", [o], (s["sampler"], dt, dr), role="sweep")
     g17 = models_cfg.get("garon2017") or {}
+    g17_setting = (g17.get("sampler"), g17.get("dt_mm"), g17.get("dr_deg"))
+    g17_net = {"architecture": "garon2017", "width": g17.get("width")}
     if g17.get("enabled", True):
         for o in benchmark:
-            add(f"garon2017_{o}", [o], (g17["sampler"], g17["dt_mm"], g17["dr_deg"]),
-                {"architecture": "garon2017", "width": g17["width"]}, g17["lr"], role="garon2017")
+            name = f"garon2017_{o}"
+            add(name, [o], g17_setting, g17_net, g17["lr"], role="garon2017")
+            if pretrained and g17.get("pretrained"):
+                plan[name].update(init=g17["pretrained"], lr=train_cfg["finetune_lr"])
+                add_occluder(name, "finetune_occluder")
+                add_hands(name, "finetune_hands")
+    if g17.get("generic") and others:
+        add("garon2017_generic", others, g17_setting, g17_net, g17["lr"], role="garon2017_generic")
     return plan
 
 

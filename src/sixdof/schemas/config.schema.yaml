@@ -378,7 +378,15 @@ properties:
           dt_mm: {type: integer, minimum: 1, default: 20}
           dr_deg: {type: integer, minimum: 1, default: 10}
           width: {type: number, exclusiveMinimum: 0, default: 1.0}
-          lr: {type: number, exclusiveMinimum: 0, default: 0.005}
+          lr: {type: number, exclusiveMinimum: 0, default: 0.005, description: "Learning rate of the models trained from random weights (a fine-tuned one takes train.finetune_lr)."}
+          pretrained:
+            type: [string, "null"]
+            default: null
+            description: "A pretrained model of the 2017 network (the others only, its sampler; made by config/pretrain_garon2017.yaml and copied to data/pretrained/garon2017, README). With train.init pretrained the garon2017_<o> models are fine-tuned from it as the specific models are (train.finetune_lr, the fine-tuning occluder and hands, the same epochs and cap); null: trained from random weights on the run's pairs, which on the default run's 8,100 samples learns no rotation (docs/tracking.md, \"A pretrained start for the 2017 baseline\")."
+          generic:
+            type: boolean
+            default: false
+            description: "Also train garon2017_generic, the 2017 network on the others only with its sampler: the pretrained start of models.garon2017.pretrained (config/pretrain_garon2017.yaml); not a tracker of the tables."
   evaluate:
     type: object
     additionalProperties: false

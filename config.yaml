@@ -53,6 +53,10 @@ train:
 models:
   # Table 2 on one object, Dt and Dr one at a time (the paper: 11 objects, Dt 10-50 mm, Dr 15-35 degrees)
   sweep: {objects: [dragon], dt_mm: [10, 30], dr_deg: [15, 25]}
+  # the 2017 baseline is fine-tuned as Ours are, from a pretrained model of its own network
+  # (config/pretrain_garon2017.yaml: the others only); from random weights on this run's 8,100
+  # samples it learnt no rotation and lost to Static in the first interaction bin
+  garon2017: {pretrained: data/pretrained/garon2017}
 evaluate:
   # every deep tracker keeps, of its estimate, the network's step, the half step and the step's
   # rotation alone (where its gain is significant), the pose whose render fits the observed depth

@@ -1,4 +1,5 @@
-"""The committed pretrained generic model: its provenance matches the config that makes it."""
+"""The committed pretrained models (the generic model of Ours, the 2017 baseline's start): their
+provenance matches the config that makes them."""
 import copy
 import json
 import subprocess
@@ -28,27 +29,49 @@ def merged_config(*files):
     return cfg
 
 
-def test_the_default_run_starts_from_the_committed_pretrained_model():
+# the committed pretrained models: (where config.yaml names it, the config that makes it, the model it is
+# of that config's plan, and the network, sampler and scales its fine-tuned models share)
+PRETRAINED = {
+    "generic": (("train", "pretrained"), "config/pretrain.yaml", "generic",
+                lambda c: ({"architecture": c["train"]["architecture"], "width": c["train"]["width"]},
+                           c["synth"]["dt_mm"], c["synth"]["dr_deg"])),
+    "garon2017": (("models", "garon2017", "pretrained"), "config/pretrain_garon2017.yaml", "garon2017_generic",
+                  lambda c: ({"architecture": "garon2017", "width": c["models"]["garon2017"]["width"]},
+                             c["models"]["garon2017"]["dt_mm"], c["models"]["garon2017"]["dr_deg"])),
+}
+
+
+def pretrained_folder(cfg, which):
+    section = cfg
+    for key in PRETRAINED[which][0]:
+        section = section[key]
+    return ROOT / section
+
+
+@pytest.mark.parametrize("which", sorted(PRETRAINED))
+def test_the_default_run_starts_from_the_committed_pretrained_model(which):
     cfg = merged_config()
     assert cfg["train"]["init"] == "pretrained"
-    net, meta = load_model(ROOT / cfg["train"]["pretrained"])
+    net, meta = load_model(pretrained_folder(cfg, which))
     # the fine-tuned models share its network, input size and pose-change scales
-    assert meta["network"] == {"architecture": cfg["train"]["architecture"], "width": cfg["train"]["width"],
-                               "input_px": cfg["synth"]["crop_px"]}
-    assert meta["dt_m"] == cfg["synth"]["dt_mm"] / 1000 and meta["dr_deg"] == cfg["synth"]["dr_deg"]
+    network, dt_mm, dr_deg = PRETRAINED[which][3](cfg)
+    assert meta["network"] == {**network, "input_px": cfg["synth"]["crop_px"]}
+    assert meta["dt_m"] == dt_mm / 1000 and meta["dr_deg"] == dr_deg
     assert not set(meta["objects"]) & set(cfg["objects"]["benchmark"])   # it has seen no benchmark object
-    size = sum(f.stat().st_size for f in (ROOT / cfg["train"]["pretrained"]).iterdir())
+    size = sum(f.stat().st_size for f in pretrained_folder(cfg, which).iterdir())
     assert size <= 20 * 2 ** 20
 
 
-def test_pretrained_provenance_matches_the_config_that_makes_it():
-    folder = ROOT / merged_config()["train"]["pretrained"]
+@pytest.mark.parametrize("which", sorted(PRETRAINED))
+def test_pretrained_provenance_matches_the_config_that_makes_it(which):
+    _, config_file, model, _ = PRETRAINED[which]
+    folder = pretrained_folder(merged_config(), which)
     prov = json.loads((folder / PROVENANCE).read_text())
     meta = json.loads((folder / "model.json").read_text())
-    cfg = merged_config("config/pretrain.yaml")
-    expected = planned_training_config(cfg, "generic")
+    cfg = merged_config(config_file)
+    expected = planned_training_config(cfg, model)
     assert meta["training"]["config_hash"] == prov["config_hash"] == config_hash(expected), \
-        "config/pretrain.yaml (or config.yaml's synth/train sections) changed since the weights were made: remake them (README)"
+        f"{config_file} (or config.yaml's synth/train sections) changed since the weights were made: remake them (README)"
     tr = meta["training"]
     assert prov["samples_seen"] == tr["samples_seen"] == sum(h["pairs"] for h in tr["history"])
     assert prov["val_correlation"] == tr["val_correlation"] and sorted(prov["val_correlation"]) == sorted(OUTPUTS)
@@ -56,8 +79,8 @@ def test_pretrained_provenance_matches_the_config_that_makes_it():
     # made from this very config/pretrain.yaml (the export names it by an absolute or a relative path)
     import hashlib
 
-    (made_from,) = [h for f, h in prov["config_files"].items() if f.endswith("config/pretrain.yaml")]
-    assert made_from == hashlib.sha256((ROOT / "config/pretrain.yaml").read_bytes()).hexdigest()
+    (made_from,) = [h for f, h in prov["config_files"].items() if f.endswith(config_file)]
+    assert made_from == hashlib.sha256((ROOT / config_file).read_bytes()).hexdigest()
     assert not prov["dirty"]
     # the commit that made it is in this repository's history
     res = subprocess.run(["git", "-C", str(ROOT), "merge-base", "--is-ancestor", prov["commit"], "HEAD"])

@@ -387,28 +387,37 @@ def test_tiny_full_reproduction_tables_and_report(tiny_run):
 def test_tiny_fine_tuning_from_a_pretrained_model(tiny_run):
     """train.init: pretrained on the real DAG, the tiny run's generic model standing in for the
     committed one: specific, multi, leave-one-out and the Table 2 sweep are fine-tuned from it,
-    generic is not trained but used as it is by its tracker."""
+    generic is not trained but used as it is by its tracker; the tiny run's 2017 model stands in
+    for the 2017 baseline's pretrained start, which garon2017_lego is fine-tuned from."""
     import shutil
 
     from sixdof.training import load_model
 
     workdir = tiny_run
     shutil.copytree(workdir / "results/models/generic", workdir / "pre/generic")
-    (workdir / "pre.yaml").write_text("train:\n  init: pretrained\n  pretrained: pre/generic\n  finetune_lr: 0.0002\n")
+    shutil.copytree(workdir / "results/models/garon2017_lego", workdir / "pre/garon2017")
+    (workdir / "pre.yaml").write_text("train:\n  init: pretrained\n  pretrained: pre/generic\n  finetune_lr: 0.0002\n"
+                                      "models:\n  garon2017:\n    pretrained: pre/garon2017\n")
     jobs = job_counts(run_snakemake(["train", "-n", "--quiet", "rules", "--configfile", "config/tiny.yaml", "pre.yaml"],
                                     cwd=workdir).stdout)
-    # specific_lego, multi, loo_lego and the sweep's two (Dt 10 / 30 at Dr 15): the tiny run trained
-    # the sweep from random weights, and fine-tuned it is another model
-    assert jobs["train_model"] == 5 and jobs["models_report"] == 1
+    # specific_lego, multi, loo_lego, the sweep's two (Dt 10 / 30 at Dr 15) and garon2017_lego: the
+    # tiny run trained the sweep and the 2017 model from random weights, and fine-tuned each is another model
+    assert jobs["train_model"] == 6 and jobs["models_report"] == 1
     assert jobs["synth_hands"] == 1                                    # the fine-tuning hands' sprite bank
-    run_snakemake(["results/models/specific_lego", "--cores", "1", "--configfile", "config/tiny.yaml", "pre.yaml"],
-                  cwd=workdir)
+    run_snakemake(["results/models/specific_lego", "results/models/garon2017_lego", "--cores", "1",
+                   "--configfile", "config/tiny.yaml", "pre.yaml"], cwd=workdir)
     _, meta = load_model(workdir / "results/models/specific_lego")
     _, pre = load_model(workdir / "pre/generic")
     assert meta["training"]["init"]["model"] == "pre/generic" and meta["training"]["lr"] == 0.0002
     assert meta["training"]["hands"] == {"bank": "results/synth/hands.npz", "probability": 0.75, "palm_mm": [0, 120]}  # config.yaml
     assert "hands" not in pre["training"]
     assert meta["training"]["init"]["config_hash"] == pre["training"]["config_hash"] and meta["mean"] == pre["mean"]
+    # the 2017 baseline: the same recipe from its own network's start
+    _, g17 = load_model(workdir / "results/models/garon2017_lego")
+    _, g17_pre = load_model(workdir / "pre/garon2017")
+    assert g17["network"]["architecture"] == "garon2017" and g17["training"]["init"]["model"] == "pre/garon2017"
+    assert g17["training"]["lr"] == 0.0002 and g17["training"]["hands"] == meta["training"]["hands"]
+    assert g17["training"]["init"]["config_hash"] == g17_pre["training"]["config_hash"] and g17["mean"] == g17_pre["mean"]
     # the generic tracker reads the pretrained folder: its jobs wait for no training
     proc = run_snakemake(["results/predictions/generic/lego/occlusion_0.parquet", "-n", "--quiet", "rules",
                           "--forcerun", "track", "--configfile", "config/tiny.yaml", "pre.yaml"], cwd=workdir)

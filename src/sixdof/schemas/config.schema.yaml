@@ -288,8 +288,9 @@ properties:
           'pretrained': the specific, multi-object, leave-one-out and Table 2 sweep models start from
           the weights in train.pretrained (fine-tuning), and the generic model is that pretrained model
           itself (it has seen no benchmark object; config/pretrain.yaml makes it); the Garon and
-          Lalonde 2017 baseline, another network, starts from random weights. 'scratch': every model
-          starts from random weights.
+          Lalonde 2017 baseline, another network, is fine-tuned from models.garon2017.pretrained where
+          that names a pretrained model of its network, else it starts from random weights. 'scratch':
+          every model starts from random weights.
       finetune_lr: {type: number, exclusiveMinimum: 0, default: 0.001, description: "Peak learning rate of the models fine-tuned from the pretrained one (train.init pretrained). Chosen on held-out synthetic pairs: specific_dragon of the default run, one validation split, loss 0.117 / 0.102 / 0.093 / 0.100 at 1e-4 / 3e-4 / 1e-3 / 3e-3 (docs/training_pairs.md)."}
       finetune_occluder:
         type: object

@@ -107,7 +107,7 @@ MODEL_PLAN = model_plan(config["models"], config["synth"], config["train"], BENC
 # are in its plan entry, so switching train.init retrains only the models it concerns
 TRAIN_SETTINGS = {k: v for k, v in config["train"].items() if k not in ("init", "pretrained", "finetune_lr", "finetune_occluder")}
 DATASETS = datasets_of(MODEL_PLAN)
-# the pretrained models this config trains (rule pretrain: config/pretrain.yaml, config/pretrain_garon2017.yaml)
+# the pretrained models this config trains (the pretrain target; config/pretrain.yaml, config/pretrain_garon2017.yaml)
 PRETRAINED_MODELS = [m for m in ("generic", "garon2017_generic") if m in MODEL_PLAN and not MODEL_PLAN[m].get("use")]
 # the Tan et al. 2015 forests' pair stores (with the defaults, the Garon and Lalonde 2017 models')
 FOREST_DATASETS = [forest_dataset(o, config["evaluate"]) for o in BENCHMARK_OBJECTS] if config["evaluate"]["tan2015"]["enabled"] else []

@@ -1,10 +1,10 @@
 #!/usr/bin/env python
 """How small a pose change can a trained network see? Two measures, on a finished run's models.
 
-1. **Held-out pairs.** One network step on pairs the model did not train on: the pairs of a
-   ``--store`` that are in the model's validation split when the model trained on that store
-   (``training.seed``, ``training.val_fraction``, the store's place in ``training.stores``:
-   :func:`sixdof.closed_loop.validation_mask`), every pair of it otherwise. With the predicted
+1. **Held-out pairs.** One network step on the pairs of a ``--store`` that neither the model nor
+   the model it was fine-tuned from trained on (:func:`sixdof.closed_loop.held_out_indices`, as
+   the closed loop takes them): the model's validation split of a store it trained on, every
+   pair of a store it never saw. With the predicted
    pose change :math:`(\\Delta t_p, \\Delta R_p)` and the pair's :math:`(\\Delta t, \\Delta R)`,
    the residuals are :math:`\\lVert \\Delta t_p - \\Delta t \\rVert` (mm) and the geodesic angle
    of :math:`\\Delta R_p^T \\Delta R` (degrees): :func:`sixdof.metrics.pose_errors` of the two
@@ -43,7 +43,8 @@ def held_out(model_dir: Path, run: Path, store: Path, threads: int) -> dict:
     """Residuals of one step of the model on the held-out pairs of ``store`` (module docstring, 1)."""
     import torch
 
-    from sixdof.closed_loop import validation_mask
+    from sixdof.closed_loop import held_out_indices
+    from sixdof.formats import read_json
     from sixdof.geometry import apply_pose_change
     from sixdof.metrics import pose_errors
     from sixdof.synth import decode_labels, open_pairs
@@ -51,17 +52,14 @@ def held_out(model_dir: Path, run: Path, store: Path, threads: int) -> dict:
 
     torch.set_num_threads(threads)
     net, meta = load_model(model_dir)
-    tr = meta["training"]
-    stores = [str((run / s).resolve()) for s in tr["stores"]]
+    init = (meta["training"].get("init") or {}).get("model")
+    init_meta = read_json(run / init / "model.json") if init else None
     g = open_pairs(store)
     n = int(g.attrs["n_pairs"])
     spec = g.attrs["spec"]
-    if str(store.resolve()) in stores:
-        keep = validation_mask(n, tr["seed"], stores.index(str(store.resolve())), tr["val_fraction"])
-        split = "validation split"
-    else:
-        keep = np.ones(n, bool)
-        split = "never trained on"
+    keep = np.zeros(n, bool)
+    keep[held_out_indices(meta, dict(g.attrs), init_meta)] = True   # neither the model nor its start trained on them
+    split = "never trained on" if keep.all() else "validation split"
     preds, labels = [], []
     with torch.inference_mode():
         for start in range(0, n, 512):  # contiguous blocks, the held-out rows kept
@@ -140,6 +138,11 @@ def captured(model_dir: Path, run: Path, obj: str, sequences, threads: int, lag:
     return rows
 
 
+def model_folder(run: Path, name: str) -> Path:
+    """A model given on the command line: a folder, or a model name under the run's results/models."""
+    return Path(name) if Path(name).is_dir() else run / "results/models" / name
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--run", required=True, help="a finished run's directory")
@@ -166,8 +169,7 @@ def main() -> None:
     print("|---|---|" + "---|" * len(heads) + "---|")
     out = {"store": a.store, "object": obj, "lag": a.lag, "held_out": {}, "captured": {}}
     for m in a.models:
-        model = Path(m) if Path(m).is_dir() else run / "results/models" / m
-        h = out["held_out"][m] = held_out(model, run, store, a.threads)
+        h = out["held_out"][m] = held_out(model_folder(run, m), run, store, a.threads)
         cells = [f"{r['residual_deg']:.2f} ({r['no_step_deg']:.2f}), n {r['pairs']}" for r in h["bins"]]
         print(f"| {m} | {h['pairs']} ({h['split']}) | " + " | ".join(cells)
               + f" | {h['small_dt_residual_mm']:.1f} ({h['small_dt_no_step_mm']:.1f}) |")
@@ -177,8 +179,7 @@ def main() -> None:
         print("| model | sequence | frames | predicted turn deg | true turn deg | cosine | rotation helps | translation helps |")
         print("|---|---|---|---|---|---|---|---|")
         for m in a.models:
-            model = Path(m) if Path(m).is_dir() else run / "results/models" / m
-            out["captured"][m] = captured(model, run, obj, a.sequences, a.threads, a.lag)
+            out["captured"][m] = captured(model_folder(run, m), run, obj, a.sequences, a.threads, a.lag)
             for r in out["captured"][m]:
                 print(f"| {m} | {r['sequence']} | {r['frames']} | {r['turn_deg']:.2f} | {r['true_turn_deg']:.2f} | "
                       f"{r['cos']:+.2f} | {100 * r['rotation_helps']:.0f} % | {100 * r['translation_helps']:.0f} % |")

@@ -392,6 +392,7 @@ def test_tiny_fine_tuning_from_a_pretrained_model(tiny_run):
     import shutil
 
     from sixdof.training import load_model
+    from sixdof.units import m_to_mm
 
     workdir = tiny_run
     shutil.copytree(workdir / "results/models/generic", workdir / "pre/generic")
@@ -422,3 +423,15 @@ def test_tiny_fine_tuning_from_a_pretrained_model(tiny_run):
     proc = run_snakemake(["results/predictions/generic/lego/occlusion_0.parquet", "-n", "--quiet", "rules",
                           "--forcerun", "track", "--configfile", "config/tiny.yaml", "pre.yaml"], cwd=workdir)
     assert "train_model" not in job_counts(proc.stdout)
+    # a run whose own pairs differ from the pretrained model's (synth.dr_deg): the specific model
+    # fine-tunes on the run's, the pretrained generic is still scored on the pairs it was trained on
+    (workdir / "dr.yaml").write_text("synth:\n  dr_deg: 15\n")
+    proc = run_snakemake(["results/closed_loop/generic/lego.json", "results/closed_loop/specific_lego/lego.json", "-n",
+                          "--forcerun", "closed_loop", "--configfile", "config/tiny.yaml", "pre.yaml", "dr.yaml"],
+                         cwd=workdir)
+    inputs = {line.split("output: ")[1].strip(): prev.split("input: ")[1] for prev, line in
+              zip(proc.stdout.splitlines(), proc.stdout.splitlines()[1:]) if "output: results/closed_loop/" in line}
+    dt_mm = round(float(m_to_mm(pre["dt_m"])))
+    assert pre["dr_deg"] != 15 and f"lego-{pre['sampler']}-dt{dt_mm}-dr{round(pre['dr_deg'])}.zarr" in inputs[
+        "results/closed_loop/generic/lego.json"]
+    assert f"lego-{pre['sampler']}-dt{dt_mm}-dr15.zarr" in inputs["results/closed_loop/specific_lego/lego.json"]

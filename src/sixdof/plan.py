@@ -73,6 +73,16 @@ def parse_dataset_name(name: str) -> dict:
         raise ValueError(f"{name!r} is not a dataset name <object>-<sampler>-dt<mm>-dr<deg>") from None
 
 
+def saved_model_setting(model_json: dict) -> tuple:
+    """``(sampler, Dt mm, Dr deg)`` of the pairs a saved model was trained on, from its
+    ``model.json`` (``sampler``, ``dt_m`` in metres, ``dr_deg``): the setting of the pair store a
+    model the run uses as it is (``use``, the pretrained generic model) is scored on, whatever the
+    run's own ``synth`` setting is."""
+    from .units import m_to_mm  # numpy: imported only when called
+
+    return str(model_json["sampler"]), int(round(float(m_to_mm(model_json["dt_m"])))), int(round(float(model_json["dr_deg"])))
+
+
 def dataset_spec(name: str, synth_cfg: dict) -> dict:
     """The :class:`sixdof.synth.PairSpec` fields of one pair store: its name fixes the sampler,
     Dt (mm in the name, metres here) and Dr; the ``synth`` config section the rest."""

@@ -15,6 +15,7 @@ rule ground_truth_object:
         max_gap_frames=config["calibration"]["gt_max_gap_frames"],
         smooth_ms=config["calibration"]["gt_smooth_ms"],
         smooth_order=config["calibration"]["gt_smooth_order"],
+        smooth_candidates=config["calibration"]["gt_smooth_candidates"],
     log:
         "logs/ground_truth/{object}.log",
     benchmark:

@@ -27,6 +27,7 @@ rule package_object:
         integration_ms=config["package"]["depth_integration_ms"],
         smooth_ms=config["calibration"]["gt_smooth_ms"],
         smooth_order=config["calibration"]["gt_smooth_order"],
+        smooth_candidates=config["calibration"]["gt_smooth_candidates"],
         frames_per_shard=config["package"]["frames_per_shard"],
         seeds=lambda wc: [object_seed(f"markers:{wc.object}:{s}") for s in SEQUENCES],
         config_hash=CAPTURE_HASH,

@@ -8,6 +8,7 @@ from sixdof.calibration import (
     CalibrationError,
     apply_depth_correction,
     board_from_corners,
+    consistent_frames,
     fit_depth_correction,
     fit_sphere,
     fit_sphere_algebraic,
@@ -15,7 +16,7 @@ from sixdof.calibration import (
     solve_pnp,
 )
 from sixdof.camera import Intrinsics, project
-from sixdof.sync import find_offset
+from sixdof.sync import consistent_board_frames, find_offset, reprojection_at
 from sixdof.vicon import ViconLog, segment_at
 
 
@@ -144,6 +145,37 @@ def test_sync_recovers_a_known_offset(rng):
     assert abs(res["delta_s"] - delta) < 1e-4   # sub-millisecond
     assert res["final_step_s"] <= 1e-5
     assert res["rmse_px"] < 0.3
+    assert res["rejected_frames"] == []         # clean frames: none left out
+
+    # a tenth of the frames off as a whole (every corner of the frame 3 px off, each frame its
+    # own way): they are left out, and the offset and the pose are recovered as from clean frames
+    bad = rng.choice(len(t_k), len(t_k) // 10, replace=False)
+    shaky = corners.copy()
+    shaky[bad] += rng.normal(size=(len(bad), 1, 2)) * 3.0 + rng.normal(scale=1.0, size=(len(bad),) + corners.shape[1:])
+    plain = find_offset(t_k, shaky, log, T_pat, pattern, intr, search_s=0.3, robust=False)
+    robust = find_offset(t_k, shaky, log, T_pat, pattern, intr, search_s=0.3)
+    assert sorted(robust["rejected_frames"]) == sorted(bad.tolist())
+    assert abs(robust["delta_s"] - delta) < 1e-4 and robust["rmse_px"] < 0.3 < plain["rmse_px"]
+    keep, posed = consistent_board_frames(robust["delta_s"], t_k, shaky, log, T_pat, pattern, intr)
+    assert posed.all() and np.flatnonzero(~keep).tolist() == sorted(bad.tolist())
+    _, T_all = reprojection_at(robust["delta_s"], t_k, shaky, log, T_pat, pattern, intr)[:2]
+    _, T_kept = reprojection_at(robust["delta_s"], t_k, shaky, log, T_pat, pattern, intr, keep)[:2]
+    err_all = np.linalg.norm(g.inverse(T_all)[:3, 3] - T_KNT_TO_KNTM[:3, 3])
+    err_kept = np.linalg.norm(g.inverse(T_kept)[:3, 3] - T_KNT_TO_KNTM[:3, 3])
+    assert err_kept < 0.5 * err_all and err_kept < 0.001
+
+
+def test_consistent_frames_flags_the_frames_off_as_a_whole(rng):
+    """The robust z-score of the frames' RMSE (median + 5 x 1.4826 MAD), against a known set."""
+    res = np.abs(rng.normal(0.1, 0.03, size=(120, 40)))
+    res[[3, 50, 77]] += 1.5                        # three frames off as a whole
+    res[10, 5] = 4.0                               # one corner of one frame: its RMSE rises to 0.64 px
+    keep = consistent_frames(res)
+    assert np.flatnonzero(~keep).tolist() == [3, 10, 50, 77]
+    assert consistent_frames(res, k_mad=1e6).all()
+    r = np.sqrt((res ** 2).mean(1))                # the rule written out
+    med = np.median(r)
+    assert (keep == (r <= med + 5 * 1.4826 * np.median(np.abs(r - med)))).all()
 
 
 def test_segment_at_flags_gaps():

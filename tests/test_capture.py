@@ -149,6 +149,54 @@ def test_smoothed_vicon_poses_are_exact_on_quadratic_motion_and_cut_noise():
     assert ok.tolist() == [False, True]
 
 
+def test_the_leave_one_out_score_equals_refitting_without_each_sample_and_picks_the_fit():
+    """loo_residuals' leverage identity against refitting without each sample (smoothed_poses);
+    choose_smoothing picks a wide window for a slow noisy motion and a narrow one for a fast
+    smooth one, apart for translation and rotation."""
+    from scipy.spatial.transform import Rotation
+
+    from sixdof.geometry import make_pose
+    from sixdof.vicon import choose_smoothing, loo_residuals, smoothed_poses
+
+    rng = np.random.default_rng(5)
+    t = np.arange(0, 1.0, 0.01)
+
+    def motion(tt, w_rad_s, v_m_s, sigma_deg, sigma_mm):
+        return np.stack([make_pose((Rotation.from_rotvec([0.0, 0.2 * np.sin(w_rad_s * x), w_rad_s * x / 3]) *
+                                    Rotation.from_rotvec(np.deg2rad(rng.normal(0, sigma_deg, 3)))).as_matrix(),
+                                   np.array([v_m_s * np.sin(4 * x), 0.01 * x, 1.0]) + rng.normal(0, sigma_mm / 1000, 3))
+                         for x in tt])
+
+    P = motion(t, 3.0, 0.2, 0.3, 0.5)
+    w = rng.integers(3, 8, len(t)).astype(float)
+    P[37] = np.nan                                                        # a gap is left out, not scored
+    span = (0.3, 0.7)
+    sq_t, sq_r, n = loo_residuals(t, P, 0.08, 2, w, span)
+    ok = np.isfinite(P[:, 0, 0])
+    ref_t, ref_r, ref_w = [], [], []
+    for k in np.nonzero(ok & (t >= span[0]) & (t <= span[1]))[0]:
+        keep = ok.copy()
+        keep[k] = False
+        fit = smoothed_poses(t[keep], P[keep], t[k:k + 1], 0.08, 2, w[keep])[0]
+        ref_t.append(np.sum((fit[:3, 3] - P[k, :3, 3]) ** 2))
+        ref_r.append(Rotation.from_matrix(fit[:3, :3].T @ P[k, :3, :3]).magnitude() ** 2)
+        ref_w.append(w[k])
+    assert n == len(ref_w)
+    # the identity is exact for the translation; the rotation refit linearises about a neighbour
+    # instead of the sample itself, which moves the score by a fraction of a per cent
+    assert np.isclose(sq_t, np.dot(ref_w, ref_t) / np.sum(ref_w), rtol=1e-9)
+    assert np.isclose(sq_r, np.dot(ref_w, ref_r) / np.sum(ref_w), rtol=1e-2)
+    cands = [(0.03, 2), (0.08, 2), (0.2, 2)]
+    slow = choose_smoothing(t, motion(t, 0.5, 0.01, 0.3, 1.0), cands)    # all but static, noisy: widest
+    fast = choose_smoothing(t, motion(t, 12.0, 0.3, 0.01, 0.01), cands)  # fast, clean: narrowest
+    assert slow["translation"] == slow["rotation"] == (0.2, 2)
+    assert fast["translation"] == fast["rotation"] == (0.03, 2)
+    assert [s[:2] for s in fast["scores"]] == cands
+    both = choose_smoothing(t, np.stack([make_pose(a[:3, :3], b[:3, 3]) for a, b in
+                                         zip(motion(t, 12.0, 0.0, 0.01, 0.0), motion(t, 0.5, 0.01, 0.0, 1.0))]), cands)
+    assert both["rotation"] == (0.03, 2) and both["translation"] == (0.2, 2)
+
+
 def test_vicon_log_counts_the_reconstructed_markers_per_frame(tmp_path):
     from sixdof.vicon import read_vicon_csv, write_vicon_csv
 

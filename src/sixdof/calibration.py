@@ -111,6 +111,19 @@ def solve_pnp(points_3d, points_2d, K, dist=None):
     return pose_from_rotvec(rvec.ravel(), tvec.ravel()), float(np.sqrt(np.mean(res ** 2))), res
 
 
+def consistent_frames(residuals_px, k_mad: float = 5.0) -> np.ndarray:
+    r"""(F,) bool: the board frames whose corners agree with the joint PnP, from their per-corner
+    reprojection residuals ``residuals_px`` (F, M). A frame's RMSE :math:`r_f = (\frac{1}{M}
+    \sum_m e_{fm}^2)^{1/2}` is kept when :math:`r_f \le \tilde r + k\,1.4826\,
+    \mathrm{median}_f |r_f - \tilde r|` (:math:`\tilde r` the median over frames: a robust
+    z-score of ``k_mad``). A frame off as a whole (its corners 3-7 px off where the others sit
+    at 0.1 px; the default rig's seed 1 had 10 of 120) would otherwise pull the pose: it took the
+    Kinect calibration 1.0 mm off, against 0.36 mm without it (docs/capture.md)."""
+    r = np.sqrt(np.mean(np.asarray(residuals_px, dtype=np.float64) ** 2, axis=1))
+    med = np.median(r)
+    return r <= med + k_mad * 1.4826 * np.median(np.abs(r - med))
+
+
 def detect_checkerboard(rgb, inner_corners):
     """Sub-pixel inner corners of a checkerboard, row-major (N, 2) in pixels, ordered from the
     pattern's first inner corner, or None when the board is not found.

@@ -213,17 +213,21 @@ def synchronisation(corners_npz, pivot_json, session_dir, out_json, search_s: fl
 
 
 def kinect_calibration(corners_npz, pivot_json, sync_json, session_dir, out_json) -> dict:
-    """``T_kntm_to_knt`` by PnP over all board frames at the synchronised times, refined by
-    Levenberg-Marquardt; reports the reprojection RMSE."""
-    from .sync import corners_in_kntm
+    """``T_kntm_to_knt`` by PnP over the board frames at the synchronised times, refined by
+    Levenberg-Marquardt, leaving out the frames whose corners disagree with the joint PnP over
+    all of them (:func:`sixdof.sync.consistent_board_frames`); reports the reprojection RMSE and
+    the frames left out."""
+    from .sync import consistent_board_frames, corners_in_kntm
 
     t_k, px, vl, T_pat, grid, calib = _board_inputs(corners_npz, pivot_json, session_dir)
     delta = _load_json(sync_json)["delta_s"]
-    X, ok = corners_in_kntm(vl, t_k + delta, T_pat, grid)
-    T, rmse, res = solve_pnp(X[ok].reshape(-1, 3), px[ok].reshape(-1, 2), calib.color.K, calib.color.dist)
+    keep, posed = consistent_board_frames(delta, t_k, px, vl, T_pat, grid, calib.color)
+    X, _ = corners_in_kntm(vl, t_k + delta, T_pat, grid)
+    T, rmse, res = solve_pnp(X[keep].reshape(-1, 3), px[keep].reshape(-1, 2), calib.color.K, calib.color.dist)
     out = {"T_kntm_to_knt": T.tolist(), "reprojection_rmse_px": rmse,
-           "reprojection_p95_px": float(np.percentile(res, 95)), "n_frames": int(ok.sum()),
-           "n_points": int(len(res)), "delta_s": delta}
+           "reprojection_p95_px": float(np.percentile(res, 95)), "n_frames": int(keep.sum()),
+           "n_points": int(len(res)), "rejected_frames": [int(i) for i in np.nonzero(posed & ~keep)[0]],
+           "delta_s": delta}
     atomic.write_json(out_json, out)
     return out
 
@@ -232,22 +236,46 @@ def kinect_calibration(corners_npz, pivot_json, sync_json, session_dir, out_json
 class Chain:
     """The rig's calibrated chain for one session: poses of a marker body in the colour camera."""
 
-    def __init__(self, session_dir, kinect_json, sync_json, smooth_s: float = 0.0, smooth_order: int = 2):
+    def __init__(self, session_dir, kinect_json, sync_json, smooth_s: float = 0.0, smooth_order: int = 2,
+                 smooth_candidates=None):
         """``smooth_s``, ``smooth_order``: half-window (s) and degree of the local polynomial fit
         of the tracked body's Vicon trajectory (:func:`sixdof.vicon.segment_at`); 0 interpolates
-        the raw samples."""
+        the raw samples. ``smooth_candidates`` ((half-window s, degree), ...; None or empty: the
+        fixed fit above): the fit is instead chosen per body by cross-validation on its own
+        Vicon samples over the Kinect recording's span, apart for the translation and the
+        rotation (:meth:`smoothing`)."""
         self.smooth_s, self.smooth_order = float(smooth_s), int(smooth_order)
+        self.smooth_candidates = [(float(h), int(o)) for h, o in (smooth_candidates or [])]
+        self._chosen: dict = {}
         self.dir = Path(session_dir)
         self.info = session_info(session_dir)
         self.log = vicon.read_vicon_csv(self.dir / "vicon.csv", require_subjects=["Kinect"])
         self.T_kntm_to_knt = _pose(_load_json(kinect_json)["T_kntm_to_knt"])
         self.delta = _load_json(sync_json)["delta_s"]
 
+    def smoothing(self, subject: str) -> dict:
+        """The local fit of ``subject``'s trajectory: ``{"translation": (s, degree), "rotation":
+        (s, degree)}``, with the cross-validation ``scores`` when chosen
+        (:func:`sixdof.vicon.choose_smoothing`). The choice covers the Vicon samples over every
+        colour and depth frame of the recording, so the ground truth and the packaging (which
+        reads the poses at the depth frames) choose alike."""
+        if not self.smooth_candidates:
+            return {"translation": (self.smooth_s, self.smooth_order), "rotation": (self.smooth_s, self.smooth_order)}
+        if subject not in self._chosen:
+            times = kinect.open_recording(self.dir).times_s
+            t = np.concatenate([np.asarray(v, dtype=np.float64) for v in times.values()]) + self.delta
+            self._chosen[subject] = vicon.choose_smoothing(
+                self.log.times_s, self.log.segment(subject), self.smooth_candidates,
+                self.log.reconstructed_markers(subject.split(":")[0]), (float(t.min()), float(t.max())))
+        return self._chosen[subject]
+
     def body_to_knt(self, subject: str, t_kinect_s, max_gap_s=None):
         """``T_body_to_knt`` at Kinect times, with validity (both bodies tracked around t)."""
         t = np.asarray(t_kinect_s) + self.delta
         T_k, ok_k = self.log.segment_at("Kinect", t, max_gap_s, average_if_static=True)
-        T_b, ok_b = self.log.segment_at(subject, t, max_gap_s, smooth_s=self.smooth_s, order=self.smooth_order)
+        fit = self.smoothing(subject)
+        (smooth_s, order), rot = fit["translation"], fit["rotation"]
+        T_b, ok_b = self.log.segment_at(subject, t, max_gap_s, smooth_s=smooth_s, order=order, rot_smooth=rot)
         ok = ok_k & ok_b
         out = np.full((len(t), 4, 4), np.nan)
         if ok.any():

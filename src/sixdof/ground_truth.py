@@ -37,16 +37,28 @@ def read_poses(path):
             df["valid"].to_numpy(bool))
 
 
-def ground_truth(session_dir, kinect_json, sync_json, objcal_json, out_path, max_gap_frames: int = 2,
-                 smooth_ms: float = 0.0, smooth_order: int = 2) -> dict:
-    """The ground-truth table of one sequence (module docstring); ``smooth_ms``, ``smooth_order``:
-    half-window and degree of the local fit of the object's Vicon trajectory
-    (:func:`sixdof.vicon.segment_at`)."""
-    from .capture import Chain
-    from .formats import read_json
+def smoothing_candidates_s(candidates_ms) -> list:
+    """``[(half-window s, degree), ...]`` of ``calibration.gt_smooth_candidates`` (``[[ms,
+    degree], ...]``), for :class:`sixdof.capture.Chain`."""
     from .geometry import ms_to_s
 
-    ch = Chain(session_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms), smooth_order=smooth_order)
+    return [(float(ms_to_s(ms)), int(order)) for ms, order in (candidates_ms or [])]
+
+
+def ground_truth(session_dir, kinect_json, sync_json, objcal_json, out_path, max_gap_frames: int = 2,
+                 smooth_ms: float = 0.0, smooth_order: int = 2, smooth_candidates_ms=None) -> dict:
+    """The ground-truth table of one sequence (module docstring); ``smooth_ms``, ``smooth_order``:
+    half-window and degree of the local fit of the object's Vicon trajectory
+    (:func:`sixdof.vicon.segment_at`); ``smooth_candidates_ms`` (``[[ms, degree], ...]``, None or
+    empty: that fixed fit): the fit chosen among these by cross-validation on the object's Vicon
+    samples, apart for translation and rotation (:meth:`sixdof.capture.Chain.smoothing`). The
+    summary returned gives the fit used (half-window ms, degree)."""
+    from .capture import Chain
+    from .formats import read_json
+    from .geometry import ms_to_s, s_to_ms
+
+    ch = Chain(session_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms), smooth_order=smooth_order,
+               smooth_candidates=smoothing_candidates_s(smooth_candidates_ms))
     obj = ch.info["object"]
     T_obj_to_objm = np.array(read_json(objcal_json)["T_obj_to_objm"])
     t = kinect.open_recording(session_dir).times_s["color"]  # the recording's own tick length
@@ -56,11 +68,13 @@ def ground_truth(session_dir, kinect_json, sync_json, objcal_json, out_path, max
     df = poses_table(t, poses, valid)
     with atomic.atomic_path(out_path) as tmp:
         df.to_parquet(tmp, index=False)
-    return {"frames": int(len(t)), "valid": int(valid.sum())}
+    fit = ch.smoothing(obj)
+    return {"frames": int(len(t)), "valid": int(valid.sum()),
+            "fit_ms_degree": {k: [round(float(s_to_ms(fit[k][0])), 3), int(fit[k][1])] for k in ("translation", "rotation")}}
 
 
 def ground_truth_job(session_dirs, kinect_json, sync_json, objcal_json, out_paths, max_gap_frames: int = 2,
-                     smooth_ms: float = 0.0, smooth_order: int = 2, log=None) -> list:
+                     smooth_ms: float = 0.0, smooth_order: int = 2, smooth_candidates_ms=None, log=None) -> list:
     """The Snakemake job of one object's sequences: :func:`ground_truth` for each,
     ``out_paths[k]`` the table of ``session_dirs[k]`` (each written atomically), in one process
     instead of one per sequence. Returns the per-sequence summaries."""
@@ -69,7 +83,7 @@ def ground_truth_job(session_dirs, kinect_json, sync_json, objcal_json, out_path
     out = []
     for d, path in zip(session_dirs, out_paths):
         out.append(ground_truth(d, kinect_json, sync_json, objcal_json, path, max_gap_frames, smooth_ms=smooth_ms,
-                                smooth_order=smooth_order))
+                                smooth_order=smooth_order, smooth_candidates_ms=smooth_candidates_ms))
         if log is not None:
             log.info("%s: %s", d, out[-1])
     return out

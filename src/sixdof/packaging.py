@@ -19,7 +19,7 @@ from .calibration import apply_depth_correction
 from .camera import PinholeToDistorted, depth_m_to_mm, depth_mm_to_m, register_depth
 from .formats import read_json
 from .geometry import inverse, m_to_mm, mm_to_m, ms_to_s
-from .ground_truth import read_poses
+from .ground_truth import read_poses, smoothing_candidates_s
 from .images import colourise_depth, write_png
 from .markers import FINE_SCALE, footprint_steps, inpaint_telea, marker_windows, remove_markers, swept_by_motion, visible_markers
 from .sequences import SequenceWriter, open_sequence
@@ -28,14 +28,15 @@ from .sequences import SequenceWriter, open_sequence
 def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, gt_table, mesh_path, out_zarr,
                      out_markers_npz, out_sheet_png, window_px: int = 10, noise_mm: float = 1.0, visibility_tol_m: float = 0.01, edge_px: int = 1,
                      seed: int = 0, frames_per_shard: int = 16, config_hash: str = "", integration_ms: float = 12.0,
-                     smooth_ms: float = 0.0, smooth_order: int = 2, footprint_px: float = 1.25) -> dict:
+                     smooth_ms: float = 0.0, smooth_order: int = 2, footprint_px: float = 1.25,
+                     smooth_candidates_ms=None) -> dict:
     """Package one sequence (module docstring). ``integration_ms``: the span of one depth frame's
     exposure; where the ground truth moves during it, the pixels a moving edge swept are not
     trusted to the render in marker removal (:func:`sixdof.markers.swept_by_motion`).
     ``footprint_px``: reach of the footprint test (:func:`sixdof.markers.footprint_steps`, on a
     render :data:`sixdof.markers.FINE_SCALE` times finer over the markers' windows; 0 turns it off).
-    ``smooth_ms``, ``smooth_order``: the ground truth's Vicon smoothing (:func:`sixdof.ground_truth.ground_truth`),
-    for the poses at the depth frames."""
+    ``smooth_ms``, ``smooth_order``, ``smooth_candidates_ms``: the ground truth's Vicon smoothing
+    (:func:`sixdof.ground_truth.ground_truth`), for the poses at the depth frames."""
     from .capture import Chain
     from .meshes import load_mesh
     from .render import get_renderer
@@ -44,7 +45,8 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     raw_dir = Path(raw_dir)
     rec = kinect.open_recording(raw_dir)
     calib = rec.calibration
-    chain = Chain(raw_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms), smooth_order=smooth_order)
+    chain = Chain(raw_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms), smooth_order=smooth_order,
+                  smooth_candidates=smoothing_candidates_s(smooth_candidates_ms))
     obj, seq = chain.info["object"], chain.info["sequence"]
     correction = read_json(depth_json)
     T_obj_to_objm = np.array(read_json(objcal_json)["T_obj_to_objm"])

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .calibration import CalibrationError, solve_pnp
+from .calibration import CalibrationError, consistent_frames, solve_pnp
 from .geometry import inverse, transform_points
 
 
@@ -27,26 +27,63 @@ def corners_in_kntm(log, t_vicon_s, T_pattern_to_brd, corners_pattern):
     return X, ok
 
 
-def reprojection_at(delta_s, t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, intr):
-    """``(rmse_px, T_kntm_to_knt, n_frames)`` of the joint PnP at one offset."""
+def reprojection_at(delta_s, t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, intr, frames=None):
+    """``(rmse_px, T_kntm_to_knt, n_frames)`` of the joint PnP at one offset, over the board
+    frames with Vicon poses (and in ``frames``, (F,) bool, where given)."""
     X, ok = corners_in_kntm(log, t_kinect_s + delta_s, T_pattern_to_brd, corners_pattern)
+    if frames is not None:
+        ok = ok & np.asarray(frames, bool)
     if ok.sum() < 3:
         raise CalibrationError(f"only {ok.sum()} board frames have Vicon poses at offset {delta_s:.4f} s")
     T, rmse, _ = solve_pnp(X[ok].reshape(-1, 3), corners_px[ok].reshape(-1, 2), intr.K, intr.dist)
     return rmse, T, int(ok.sum())
 
 
+def consistent_board_frames(delta_s, t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, intr,
+                            k_mad: float = 5.0):
+    """``(keep, posed)``, (F,) bool each: the board frames with Vicon poses at offset ``delta_s``
+    (``posed``), and those of them whose corners agree with the joint PnP over them all
+    (:func:`sixdof.calibration.consistent_frames`)."""
+    X, ok = corners_in_kntm(log, t_kinect_s + delta_s, T_pattern_to_brd, corners_pattern)
+    if ok.sum() < 3:
+        raise CalibrationError(f"only {ok.sum()} board frames have Vicon poses at offset {delta_s:.4f} s")
+    _, _, res = solve_pnp(X[ok].reshape(-1, 3), corners_px[ok].reshape(-1, 2), intr.K, intr.dist)
+    out = np.zeros(len(ok), bool)
+    out[np.nonzero(ok)[0]] = consistent_frames(res.reshape(int(ok.sum()), -1), k_mad)
+    return out, ok
+
+
 def find_offset(t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, intr,
-                search_s: float = 0.5, coarse_step_s: float = 0.01, tol_s: float = 1e-5):
-    """Coarse-to-fine search of ``delta`` in ``[-search_s, search_s]``. Returns a dict with
-    ``delta_s``, ``rmse_px``, the curve of every evaluated offset and the final step."""
+                search_s: float = 0.5, coarse_step_s: float = 0.01, tol_s: float = 1e-5, robust: bool = True):
+    """Coarse-to-fine search of ``delta`` in ``[-search_s, search_s]``. With ``robust``, the
+    search runs again over the frames consistent at the first offset
+    (:func:`consistent_board_frames`), when that leaves any out. Returns a dict with ``delta_s``,
+    ``rmse_px``, the curve of every evaluated offset (of the last search), the final step and the
+    ``rejected_frames`` (indices)."""
+    res = _search_offset(t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, intr, search_s,
+                         coarse_step_s, tol_s, None)
+    res["rejected_frames"] = []
+    if robust:
+        keep, posed = consistent_board_frames(res["delta_s"], t_kinect_s, corners_px, log, T_pattern_to_brd,
+                                              corners_pattern, intr)
+        rejected = np.nonzero(posed & ~keep)[0]
+        if len(rejected):  # the frames without Vicon poses here may have them at another offset
+            res = _search_offset(t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, intr, search_s,
+                                 coarse_step_s, tol_s, ~np.isin(np.arange(len(posed)), rejected))
+            res["rejected_frames"] = [int(i) for i in rejected]
+    return res
+
+
+def _search_offset(t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, intr, search_s, coarse_step_s,
+                   tol_s, frames):
     cache = {}
 
     def cost(d):
         key = round(d, 9)
         if key not in cache:
             try:
-                cache[key] = reprojection_at(d, t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, intr)[0]
+                cache[key] = reprojection_at(d, t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, intr,
+                                             frames)[0]
             except CalibrationError:
                 cache[key] = np.inf
         return cache[key]

@@ -74,7 +74,7 @@ class ViconLog:
         return self.segments[hits[0]]
 
     def segment_at(self, name: str, query_s, max_gap_s: float | None = None, average_if_static: bool = False,
-                   smooth_s: float = 0.0, order: int = 2):
+                   smooth_s: float = 0.0, order: int = 2, rot_smooth=None):
         """Poses of segment ``name`` at ``query_s`` (Vicon clock, s); see :func:`segment_at`. The
         default ``max_gap_s`` tolerates one lost frame.
 
@@ -83,7 +83,8 @@ class ViconLog:
         per-frame marker noise, amplified by the lever arm to the scene, then drops by the square
         root of the number of frames. ``smooth_s``, ``order``: see :func:`segment_at`; the fit
         weighs each sample by the subject's markers reconstructed in it
-        (:meth:`reconstructed_markers`)."""
+        (:meth:`reconstructed_markers`); ``rot_smooth``: the rotation's own (half-window s,
+        degree) where it differs (:func:`choose_smoothing`)."""
         gap = 2.0 / self.rate_hz if max_gap_s is None else max_gap_s
         if average_if_static:
             T = self.static_pose(name)
@@ -93,8 +94,8 @@ class ViconLog:
                 out = np.full((len(q), 4, 4), np.nan)
                 out[inside] = T
                 return out, inside
-        weights = self.reconstructed_markers(name.split(":")[0]) if smooth_s > 0 else None
-        return segment_at(self.times_s, self.segment(name), query_s, gap, smooth_s, order, weights)
+        weights = self.reconstructed_markers(name.split(":")[0]) if smooth_s > 0 or rot_smooth else None
+        return segment_at(self.times_s, self.segment(name), query_s, gap, smooth_s, order, weights, rot_smooth)
 
     def reconstructed_markers(self, subject: str) -> np.ndarray | None:
         """(N,) markers of ``subject`` reconstructed in each frame; None when the export has no
@@ -281,7 +282,8 @@ def read_vicon_csv(path, require_subjects=()) -> ViconLog:
     return log
 
 
-def segment_at(times_s, poses, query_s, max_gap_s: float, smooth_s: float = 0.0, order: int = 2, weights=None):
+def segment_at(times_s, poses, query_s, max_gap_s: float, smooth_s: float = 0.0, order: int = 2, weights=None,
+               rot_smooth=None):
     r"""Segment poses at arbitrary times from samples with gaps (NaN poses).
 
     Interpolates (SLERP + linear, :func:`sixdof.geometry.interpolate_poses`) between the two valid
@@ -296,7 +298,9 @@ def segment_at(times_s, poses, query_s, max_gap_s: float, smooth_s: float = 0.0,
     \exp(w(q))`. ``weights`` (N,), per sample: the inverse variance of its pose up to a
     constant; for a rigid fit to :math:`m` markers with independent noise the variance of the
     pose goes as :math:`1/m`, so the Vicon weights are the markers reconstructed
-    (:meth:`ViconLog.reconstructed_markers`). None weighs all samples alike (:func:`smoothed_poses`)."""
+    (:meth:`ViconLog.reconstructed_markers`). None weighs all samples alike (:func:`smoothed_poses`).
+    ``rot_smooth`` = (half-window s, degree): the rotation's own fit, where it differs from the
+    translation's (:func:`choose_smoothing`); None: the same."""
     from .geometry import interpolate_poses
 
     times_s = np.asarray(times_s, dtype=np.float64)
@@ -316,6 +320,10 @@ def segment_at(times_s, poses, query_s, max_gap_s: float, smooth_s: float = 0.0,
     if valid.any():
         out[valid] = (smoothed_poses(t, P, q[valid], smooth_s, order, w) if smooth_s > 0
                       else interpolate_poses(t, P, q[valid]))
+        if rot_smooth is not None and tuple(rot_smooth) != (smooth_s, order):
+            hw_r, order_r = rot_smooth
+            out[valid, :3, :3] = (smoothed_poses(t, P, q[valid], hw_r, order_r, w) if hw_r > 0
+                                  else interpolate_poses(t, P, q[valid]))[:, :3, :3]
     return out, valid
 
 
@@ -345,3 +353,68 @@ def smoothed_poses(times_s, poses, query_s, half_window_s: float, order: int = 2
         coef, *_ = np.linalg.lstsq(A * sw, np.column_stack([poses[lo:hi, :3, 3], w]) * sw, rcond=None)
         out[n] = make_pose((R_ref * Rotation.from_rotvec(coef[0, 3:])).as_matrix(), coef[0, :3])
     return out
+
+
+def loo_residuals(times_s, poses, half_window_s: float, order: int, weights=None, span_s=None):
+    r"""How well the local fit of :func:`smoothed_poses` (half-window ``half_window_s``, degree
+    ``order``, ``weights`` as there) predicts a Vicon sample it is not given: the weighted mean
+    squared leave-one-out residuals ``(translation m^2, rotation rad^2)`` over the valid samples
+    inside ``span_s`` = (first, last) (all of them when None) whose window holds at least
+    ``order + 3`` samples, and their count.
+
+    At sample :math:`k` the fit is the weighted least squares of :func:`smoothed_poses` about
+    :math:`R_{ref} = R_k`, evaluated at :math:`t_k`; with its residual :math:`e_k` (the sample
+    minus the fit) and its leverage :math:`h_k = w_k [(A^T W A)^{-1}]_{00}` (the weight the fit
+    gives the sample itself), the residual of the fit without the sample is exactly
+    :math:`e_k / (1 - h_k)`, the identity of linear least squares, so no refit is needed. Its
+    mean square is the sample's noise plus the fit's own error there (lag and noise), and the
+    noise does not depend on the fit: the smallest score marks the best window and degree
+    (cross-validation, :func:`choose_smoothing`)."""
+    from scipy.spatial.transform import Rotation
+
+    t = np.asarray(times_s, dtype=np.float64)
+    P = np.asarray(poses, dtype=np.float64)
+    ok = np.all(np.isfinite(P.reshape(len(P), -1)), axis=1)
+    w_all = np.ones(len(t)) if weights is None else np.asarray(weights, dtype=np.float64)
+    t, P, w_all = t[ok], P[ok], w_all[ok]
+    lo_t, hi_t = (t[0], t[-1]) if span_s is None else span_s
+    sq_t, sq_r, ws = [], [], []
+    for k in np.nonzero((t >= lo_t) & (t <= hi_t))[0]:
+        lo = np.searchsorted(t, t[k] - half_window_s - 1e-9)
+        hi = np.searchsorted(t, t[k] + half_window_s + 1e-9)
+        if hi - lo < order + 3:
+            continue
+        dt = t[lo:hi] - t[k]
+        w = w_all[lo:hi]
+        A = np.vander(dt, order + 1, increasing=True)
+        rot = (Rotation.from_matrix(P[k, :3, :3]).inv() * Rotation.from_matrix(P[lo:hi, :3, :3])).as_rotvec()
+        y = np.column_stack([P[lo:hi, :3, 3], rot])
+        sw = np.sqrt(w)[:, None]
+        coef, *_ = np.linalg.lstsq(A * sw, y * sw, rcond=None)
+        h = w_all[k] * np.linalg.pinv((A * w[:, None]).T @ A)[0, 0]
+        if not h < 1.0 - 1e-9:
+            continue
+        e = (y[k - lo] - coef[0]) / (1.0 - h)
+        sq_t.append(e[:3] @ e[:3])
+        sq_r.append(e[3:] @ e[3:])
+        ws.append(w_all[k])
+    if not ws:
+        return np.inf, np.inf, 0
+    ws = np.asarray(ws)
+    return float(np.dot(ws, sq_t) / ws.sum()), float(np.dot(ws, sq_r) / ws.sum()), len(ws)
+
+
+def choose_smoothing(times_s, poses, candidates, weights=None, span_s=None) -> dict:
+    """The local fit's half-window and degree, chosen apart for the translation and the rotation
+    from ``candidates`` ((half-window s, degree), ...) by the smallest leave-one-out score of
+    :func:`loo_residuals` over ``span_s`` (cross-validation: it reads the Vicon samples alone,
+    never a truth). Returns ``{"translation": (s, degree), "rotation": (s, degree), "scores":
+    [(s, degree, translation m^2, rotation rad^2, samples), ...]}``; the first candidate wins
+    where none can be scored."""
+    scores = [(float(hw), int(o), *loo_residuals(times_s, poses, hw, o, weights, span_s)) for hw, o in candidates]
+    if not scores:
+        raise ValueError("choose_smoothing: no candidate window")
+    best_t = min(scores, key=lambda s: s[2])
+    best_r = min(scores, key=lambda s: s[3])
+    return {"translation": best_t[:2], "rotation": best_r[:2], "scores": scores}
+

@@ -81,7 +81,7 @@ properties:
         default: [960, 540]
         description: Kinect colour resolution (width, height); the sensor's native one is 1920x1080.
       fps: {type: number, exclusiveMinimum: 0, default: 30, description: Kinect frame rate (Hz).}
-      vicon_rate_hz: {type: number, exclusiveMinimum: 0, default: 100}
+      vicon_rate_hz: {type: number, exclusiveMinimum: 0, default: 100, description: "Vicon frame rate (Hz); the MX-T40 records up to 515 Hz at full frame. The defaults of the marker dropouts are per 10 ms, whatever the rate."}
       markers_per_object: {type: integer, minimum: 3, default: 7}
       marker_diameter_mm: {type: number, exclusiveMinimum: 0, default: 3}
       turntable_deg_s: {type: number, default: 40, description: Turntable speed in the occlusion scenario.}
@@ -166,6 +166,21 @@ properties:
           the default free-hard sequences: 0.70 deg interpolated, 0.49 at 60 ms degree 2 (0.46
           weighted), 0.36 at 140 ms degree 4 weighted (0.39 unweighted; 160 ms: 0.44, degree 3 at
           100 ms: 0.67).
+      gt_smooth_candidates:
+        type: array
+        items:
+          type: array
+          prefixItems: [{type: number, exclusiveMinimum: 0}, {type: integer, minimum: 1, maximum: 6}]
+          minItems: 2
+          maxItems: 2
+        default: [[60, 2], [100, 2], [100, 4], [120, 4], [140, 4], [160, 4], [180, 6], [200, 6], [220, 6], [260, 6]]
+        description: >-
+          Candidate fits [half-window ms, degree] of the tracked body's Vicon trajectory; per
+          sequence, the translation and the rotation each take the candidate whose fit best
+          predicts the Vicon samples left out of it (leave-one-out cross-validation on the raw
+          samples alone, sixdof.vicon.choose_smoothing). An empty list uses the fixed
+          gt_smooth_ms and gt_smooth_order. On the default free-hard sequences at 200 Hz: median
+          rotation error 0.29 deg chosen, 0.35 at the fixed 140 ms degree 4.
       gt_smooth_order:
         type: integer
         minimum: 1

@@ -16,13 +16,18 @@ simulate:
   # the colour camera at a third of the Kinect V2 resolution (fx = 1081.37 / 3); paper: 1920x1080
   color_size: [640, 360]
   fps: 30
-  vicon_rate_hz: 100
+  # the MX-T40 records up to 515 Hz at full frame; at 100 Hz the ground truth of the free-hard sequences
+  # (600 deg/s) missed 0.3 deg at every fit (docs/capture.md, "The Vicon's rate")
+  vicon_rate_hz: 200
   # shortened sequences: stability keeps 10 scored frames after the 20 skipped ones; an occlusion
   # sequence holds two reset windows (18 frames), an interaction one 45 frames
   durations_s: {stability: 1.0, occlusion: 0.6, interaction: 1.5, objcal: 0.3, depth_target: 0.2, checkerboard: 4.0, pivot: 4.0}
   depth_target_distances_m: [0.6, 0.9, 1.2, 1.5, 1.8]
   # the lab's furniture: meshes of the objects sheet standing on the table (not the tracked objects)
   clutter: [ycb_003_cracker_box, ycb_006_mustard_bottle, ycb_025_mug, ycb_035_power_drill, ycb_077_rubiks_cube, lmo_ape]
+calibration:
+  # a frame is invalid where the Vicon lost the object for over 20 ms: 4 frames at 200 Hz
+  gt_max_gap_frames: 4
 synth:
   # sized for 2 CPU cores: small crops, a few thousand pairs per object (the paper: 150 px, 200k)
   pairs_per_object: 3000

@@ -15,10 +15,12 @@ capture:
 simulate:
   color_size: [1920, 1080]
   fps: 30
-  vicon_rate_hz: 100
+  vicon_rate_hz: 200
   durations_s: {stability: 5.0, occlusion: 10.0, interaction: 20.0, objcal: 1.0, depth_target: 1.0, checkerboard: 20.0, pivot: 5.0}
   depth_target_distances_m: [0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0]
   clutter: [ycb_003_cracker_box, ycb_006_mustard_bottle, ycb_025_mug, ycb_035_power_drill, ycb_077_rubiks_cube, lmo_ape]
+calibration:
+  gt_max_gap_frames: 4
 synth:
   pairs_per_object: 200000
   crop_px: 150

@@ -52,7 +52,7 @@ from .plan import parse_session
 SENSOR_DEFAULTS = {
     "vicon_noise_static_mm": 0.15,      # marker noise of a static body
     "vicon_noise_per_mps_mm": 0.9,      # extra marker noise per m/s of marker speed (<= 2 mm)
-    "vicon_dropout_start": 0.004,       # per marker and frame
+    "vicon_dropout_start": 0.004,       # per marker and 10 ms (a frame at 100 Hz)
     "vicon_dropout_end": 0.15,
     "vicon_missing_frame": 0.003,       # whole frames lost
     "vicon_min_cameras": 3,             # cameras that must see a marker to reconstruct it (Nexus default)
@@ -583,8 +583,14 @@ def _vicon_noise_mm(rig, speed_mps):
     return s["vicon_noise_static_mm"] + s["vicon_noise_per_mps_mm"] * np.minimum(speed_mps, 2.0)
 
 
-def _dropouts(rng, n_frames, n_markers, p_start, p_end):
-    """(N, M) bool, True where a marker is occluded: a two-state Markov chain per marker."""
+def _dropouts(rng, n_frames, n_markers, p_start, p_end, rate_hz: float = 100.0):
+    """(N, M) bool, True where a marker is occluded: a two-state Markov chain per marker.
+    ``p_start``, ``p_end``: the chances per 10 ms (a frame at 100 Hz) that a marker is lost and
+    found again; at ``rate_hz`` a frame lasts :math:`100 / rate` of that, so each becomes
+    :math:`1 - (1 - p)^{100 / rate}` per frame, and the dropouts last as long in seconds at any
+    rate."""
+    if rate_hz != 100.0:
+        p_start, p_end = (1.0 - (1.0 - p) ** (100.0 / rate_hz) for p in (p_start, p_end))
     out = np.zeros((n_frames, n_markers), bool)
     state = np.zeros(n_markers, bool)
     for i in range(n_frames):
@@ -665,7 +671,7 @@ def simulate_vicon(rig: Rig, motion: SessionMotion, body: ObjectBody | None, t0_
         speed = np.linalg.norm(np.gradient(true, 1.0 / rate_hz, axis=0), axis=-1)
         sigma_m = mm_to_m(_vicon_noise_mm(rig, speed)) / np.sqrt(3)  # per axis
         meas = true + rng.normal(size=true.shape) * sigma_m[..., None]
-        gone = _dropouts(rng, len(t), len(model), s["vicon_dropout_start"], s["vicon_dropout_end"]) | missing[:, None]
+        gone = _dropouts(rng, len(t), len(model), s["vicon_dropout_start"], s["vicon_dropout_end"], rate_hz) | missing[:, None]
         if body is not None and name == body.id and "hand" in P and body.normals_obj is not None:
             # the holding hand hides markers from the Vicon cameras (line of sight, below)
             normals = np.einsum("nij,mj->nmi", P["obj"][:, :3, :3], body.normals_obj)
@@ -685,7 +691,7 @@ def simulate_vicon(rig: Rig, motion: SessionMotion, body: ObjectBody | None, t0_
         true = P["probe_marker"][:, :3, 3]
         speed = np.linalg.norm(np.gradient(true, 1.0 / rate_hz, axis=0), axis=-1)
         meas = true + rng.normal(size=true.shape) * (mm_to_m(_vicon_noise_mm(rig, speed)) / np.sqrt(3))[:, None]
-        meas[_dropouts(rng, len(t), 1, s["vicon_dropout_start"], s["vicon_dropout_end"])[:, 0] | missing] = np.nan
+        meas[_dropouts(rng, len(t), 1, s["vicon_dropout_start"], s["vicon_dropout_end"], rate_hz)[:, 0] | missing] = np.nan
         markers["Probe:Tip"] = meas
     return frames, segments, markers
 

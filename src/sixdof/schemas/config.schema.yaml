@@ -162,7 +162,7 @@ properties:
           Half-window (ms) of the local polynomial fit (degree gt_smooth_order, each sample
           weighted by the markers the Vicon reconstructed in it) of the tracked body's Vicon
           trajectory where the ground truth (and marker removal) reads it at Kinect times; 140 ms
-          is 29 samples at 100 Hz. 0 interpolates the raw Vicon samples. Median rotation error on
+          is 29 samples at 100 Hz. 0 interpolates the raw Vicon samples. Used where gt_smooth_candidates is empty. At 100 Hz, median rotation error on
           the default free-hard sequences: 0.70 deg interpolated, 0.49 at 60 ms degree 2 (0.46
           weighted), 0.36 at 140 ms degree 4 weighted (0.39 unweighted; 160 ms: 0.44, degree 3 at
           100 ms: 0.67).

@@ -175,7 +175,10 @@ def test_consistent_frames_flags_the_frames_off_as_a_whole(rng):
     assert consistent_frames(res, k_mad=1e6).all()
     r = np.sqrt((res ** 2).mean(1))                # the rule written out
     med = np.median(r)
-    assert (keep == (r <= med + 5 * 1.4826 * np.median(np.abs(r - med)))).all()
+    assert (keep == (r <= max(med + 5 * 1.4826 * np.median(np.abs(r - med)), 2 * med, 0.05))).all()
+    # noise-free or uniform residuals (MAD about 0) keep every frame
+    assert consistent_frames(np.full((50, 40), 1e-10) + rng.uniform(0, 1e-12, (50, 40))).all()
+    assert consistent_frames(np.full((50, 40), 0.2)).all()
 
 
 def test_segment_at_flags_gaps():

@@ -111,17 +111,20 @@ def solve_pnp(points_3d, points_2d, K, dist=None):
     return pose_from_rotvec(rvec.ravel(), tvec.ravel()), float(np.sqrt(np.mean(res ** 2))), res
 
 
-def consistent_frames(residuals_px, k_mad: float = 5.0) -> np.ndarray:
+def consistent_frames(residuals_px, k_mad: float = 5.0, floor_px: float = 0.05) -> np.ndarray:
     r"""(F,) bool: the board frames whose corners agree with the joint PnP, from their per-corner
     reprojection residuals ``residuals_px`` (F, M). A frame's RMSE :math:`r_f = (\frac{1}{M}
-    \sum_m e_{fm}^2)^{1/2}` is kept when :math:`r_f \le \tilde r + k\,1.4826\,
-    \mathrm{median}_f |r_f - \tilde r|` (:math:`\tilde r` the median over frames: a robust
-    z-score of ``k_mad``). A frame off as a whole (its corners 3-7 px off where the others sit
+    \sum_m e_{fm}^2)^{1/2}` is kept when :math:`r_f \le \max(\tilde r + k\,1.4826\,
+    \mathrm{median}_f |r_f - \tilde r|,\ 2 \tilde r,\ r_0)` (:math:`\tilde r` the median over
+    frames: a robust z-score of ``k_mad``; a frame within twice the typical RMSE, or within
+    ``floor_px`` :math:`r_0`, well under any corner detector's noise, is never off, so noise-free
+    or uniform residuals keep every frame). A frame off as a whole (its corners 3-7 px off where the others sit
     at 0.1 px; the default rig's seed 1 had 10 of 120) would otherwise pull the pose: it took the
-    Kinect calibration 1.0 mm off, against 0.36 mm without it (docs/capture.md)."""
+    Kinect calibration 1.01 mm off, against 0.20 mm with those frames left out of the
+    synchronisation and the calibration (docs/capture.md)."""
     r = np.sqrt(np.mean(np.asarray(residuals_px, dtype=np.float64) ** 2, axis=1))
     med = np.median(r)
-    return r <= med + k_mad * 1.4826 * np.median(np.abs(r - med))
+    return r <= max(med + k_mad * 1.4826 * np.median(np.abs(r - med)), 2.0 * med, floor_px)
 
 
 def detect_checkerboard(rgb, inner_corners):

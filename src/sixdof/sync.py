@@ -5,7 +5,8 @@ For a candidate ``delta`` the Vicon board and Kinect-marker poses are interpolat
 all frames gives ``T_kntm_to_knt`` and the reprojection RMSE of the detected corners. While the
 board moves, a wrong offset puts the Vicon corners where the board was at another time, so the
 RMSE is smallest at the true offset. The search is coarse to fine: a grid over the search window,
-then grids ten times finer around the best value, down to ``tol_s``.
+then grids ten times finer around the best value, down to ``tol_s``. It then runs again without
+the frames that are off as a whole at that offset (:func:`consistent_board_frames`).
 """
 from __future__ import annotations
 

@@ -118,8 +118,8 @@ def consistent_frames(residuals_px, k_mad: float = 5.0, floor_px: float = 0.05) 
     \mathrm{median}_f |r_f - \tilde r|,\ 2 \tilde r,\ r_0)` (:math:`\tilde r` the median over
     frames: a robust z-score of ``k_mad``; a frame within twice the typical RMSE, or within
     ``floor_px`` :math:`r_0`, well under any corner detector's noise, is never off, so noise-free
-    or uniform residuals keep every frame). A frame off as a whole (its corners 3-7 px off where the others sit
-    at 0.1 px; the default rig's seed 1 had 10 of 120) would otherwise pull the pose: it took the
+    or uniform residuals keep every frame). A frame off as a whole (frame RMSE 0.5-1.4 px where the median frame
+    sits at 0.12 px, some corners up to 7 px off; the default rig's seed 1 had 10 of 120) would otherwise pull the pose: it took the
     Kinect calibration 1.01 mm off, against 0.20 mm with those frames left out of the
     synchronisation and the calibration (docs/capture.md)."""
     r = np.sqrt(np.mean(np.asarray(residuals_px, dtype=np.float64) ** 2, axis=1))

@@ -70,7 +70,7 @@ def find_offset(t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, 
         rejected = np.nonzero(posed & ~keep)[0]
         if len(rejected):  # the frames without Vicon poses here may have them at another offset
             res = _search_offset(t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, intr, search_s,
-                                 coarse_step_s, tol_s, ~np.isin(np.arange(len(posed)), rejected))
+                                 coarse_step_s, tol_s, ~(posed & ~keep))
             res["rejected_frames"] = [int(i) for i in rejected]
     return res
 

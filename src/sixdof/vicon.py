@@ -377,6 +377,7 @@ def loo_residuals(times_s, poses, half_window_s: float, order: int, weights=None
     ok = np.all(np.isfinite(P.reshape(len(P), -1)), axis=1)
     w_all = np.ones(len(t)) if weights is None else np.asarray(weights, dtype=np.float64)
     t, P, w_all = t[ok], P[ok], w_all[ok]
+    R_all = Rotation.from_matrix(P[:, :3, :3])                  # once, not once per window
     lo_t, hi_t = (t[0], t[-1]) if span_s is None else span_s
     sq_t, sq_r, ws = [], [], []
     for k in np.nonzero((t >= lo_t) & (t <= hi_t))[0]:
@@ -387,7 +388,7 @@ def loo_residuals(times_s, poses, half_window_s: float, order: int, weights=None
         dt = t[lo:hi] - t[k]
         w = w_all[lo:hi]
         A = np.vander(dt, order + 1, increasing=True)
-        rot = (Rotation.from_matrix(P[k, :3, :3]).inv() * Rotation.from_matrix(P[lo:hi, :3, :3])).as_rotvec()
+        rot = (R_all[k].inv() * R_all[lo:hi]).as_rotvec()
         y = np.column_stack([P[lo:hi, :3, 3], rot])
         sw = np.sqrt(w)[:, None]
         coef, *_ = np.linalg.lstsq(A * sw, y * sw, rcond=None)

@@ -18,7 +18,12 @@
    still that long; frames whose ground truth and that frame's are valid): the predicted turn,
    the true turn between the two poses, the cosine between their rotation vectors, and the share
    of steps that bring the rotation (translation) nearer to the frame's ground truth than the
-   start is.
+   start is. And whether the step's error is a bias or a jitter: with the error of frame i,
+   :math:`e_i = (t_p - t_{gt}, \log(R_p R_{gt}^T))` in the camera frame (mm, degrees; the
+   rotation's error is small enough for its rotation vectors to add), the length of its mean
+   over the sequence's frames, :math:`\lVert \bar e \rVert`, against its spread about that
+   mean, :math:`\sqrt{\overline{\lVert e_i - \bar e \rVert^2}}`. A bias that stays from frame
+   to frame is what no average over the network's response (pose samples, a filter) takes out.
 
 It reads the benchmark's sequences, so it is a study tool, never a stage of the workflow
 (docs/tracking.md, "The rotation floor"):
@@ -116,7 +121,7 @@ def captured(model_dir: Path, run: Path, obj: str, sequences, threads: int, lag:
             raise SystemExit(f"{path}: no packaged sequence {name} of {obj} in this run")
         seq = open_sequence(path)
         gt, valid = seq.poses, seq.valid
-        turn, true_turn, cos, rot_helps, t_helps = [], [], [], [], []
+        turn, true_turn, cos, rot_helps, t_helps, err = [], [], [], [], [], []
         for f in sequence_frames(seq):
             i = f.index
             if i < lag or not (valid[i] and valid[i - lag]):
@@ -132,10 +137,26 @@ def captured(model_dir: Path, run: Path, obj: str, sequences, threads: int, lag:
             step_mm, step_deg = pose_errors(new, gt[i])
             rot_helps.append(step_deg < stay_deg)
             t_helps.append(step_mm < stay_mm)
+            e_t, e_r = pose_change_between(gt[i], new)
+            err.append(np.r_[e_t * 1000.0, np.rad2deg(e_r)])
         rows.append({"sequence": name, "frames": len(turn), "turn_deg": float(np.median(turn)),
                      "true_turn_deg": float(np.median(true_turn)), "cos": float(np.median(cos)),
-                     "rotation_helps": float(np.mean(rot_helps)), "translation_helps": float(np.mean(t_helps))})
+                     "rotation_helps": float(np.mean(rot_helps)), "translation_helps": float(np.mean(t_helps)),
+                     **bias_and_spread(np.array(err))})
     return rows
+
+
+def bias_and_spread(err) -> dict:
+    """``err`` (F, 6): per-frame step errors (mm, degrees; module docstring, 2): the length of
+    their mean and their RMS spread about it, translation and rotation apart."""
+    if len(err) == 0:
+        return dict.fromkeys(("bias_mm", "spread_mm", "bias_deg", "spread_deg"), float("nan"))
+    out = {}
+    for key, part in (("mm", err[:, :3]), ("deg", err[:, 3:])):
+        mean = part.mean(axis=0)
+        out[f"bias_{key}"] = float(np.linalg.norm(mean))
+        out[f"spread_{key}"] = float(np.sqrt(np.mean(np.sum((part - mean) ** 2, axis=1))))
+    return out
 
 
 def model_folder(run: Path, name: str) -> Path:
@@ -176,13 +197,15 @@ def main() -> None:
     if a.sequences:
         print(f"\nCaptured frames of {obj}: one network step from the ground truth {a.lag} frame(s) back (medians; "
               "helps: the share of steps nearer the frame's ground truth than their start)\n")
-        print("| model | sequence | frames | predicted turn deg | true turn deg | cosine | rotation helps | translation helps |")
-        print("|---|---|---|---|---|---|---|---|")
+        print("| model | sequence | frames | predicted turn deg | true turn deg | cosine | rotation helps | translation helps "
+              "| step error: bias / spread mm | bias / spread deg |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
         for m in a.models:
             out["captured"][m] = captured(model_folder(run, m), run, obj, a.sequences, a.threads, a.lag)
             for r in out["captured"][m]:
                 print(f"| {m} | {r['sequence']} | {r['frames']} | {r['turn_deg']:.2f} | {r['true_turn_deg']:.2f} | "
-                      f"{r['cos']:+.2f} | {100 * r['rotation_helps']:.0f} % | {100 * r['translation_helps']:.0f} % |")
+                      f"{r['cos']:+.2f} | {100 * r['rotation_helps']:.0f} % | {100 * r['translation_helps']:.0f} % | "
+                      f"{r['bias_mm']:.2f} / {r['spread_mm']:.2f} | {r['bias_deg']:.2f} / {r['spread_deg']:.2f} |")
     if a.json:
         Path(a.json).write_text(json.dumps(out, indent=1))
 

@@ -1,13 +1,14 @@
 """Capture stages on small simulated sessions: the chain with the true calibration reproduces the
 true poses, gaps are flagged, and bad inputs get clear errors."""
 import json
+import re
 import shutil
 
 import numpy as np
 import pytest
 
 from conftest import simulator_config
-from sixdof import capture, meshes, simulate
+from sixdof import capture, kinect, meshes, simulate
 from sixdof.calibration import CalibrationError
 from sixdof.geometry import inverse
 from sixdof.ground_truth import ground_truth, read_poses
@@ -195,6 +196,50 @@ def test_the_leave_one_out_score_equals_refitting_without_each_sample_and_picks_
     both = choose_smoothing(t, np.stack([make_pose(a[:3, :3], b[:3, 3]) for a, b in
                                          zip(motion(t, 12.0, 0.0, 0.01, 0.0), motion(t, 0.5, 0.01, 0.0, 1.0))]), cands)
     assert both["rotation"] == (0.03, 2) and both["translation"] == (0.2, 2)
+
+
+def test_the_ground_truth_keeps_its_fit_and_packaging_takes_it(sim, tmp_path):
+    """A ground-truth table keeps the Vicon fit its cross-validation chose (read_fit, to the bit);
+    a chain given that fit (Chain.use_fit, as packaging does) gives the very poses of a chain
+    that chooses again; a fit that is not a candidate, or damaged metadata, is refused naming
+    the file."""
+    import pyarrow.parquet as pq
+
+    from sixdof.ground_truth import FIT_KEY, read_fit, smoothing_candidates_s
+    from sixdof.packaging import package_sequence
+
+    name, cands_ms = "dog-interaction_full", [[20, 2], [60, 2], [140, 4]]
+    raw, out = sim / "raw" / name, tmp_path / "gt.parquet"
+    summary = ground_truth(raw, sim / "kinect.json", sim / "sync.json", sim / "objcal.json", out,
+                           smooth_candidates_ms=cands_ms)
+    cands = smoothing_candidates_s(cands_ms)
+    chooser = capture.Chain(raw, sim / "kinect.json", sim / "sync.json", smooth_candidates=cands)
+    chosen = chooser.smoothing("dog")
+    fit = read_fit(out)
+    assert fit == {"subject": "dog", "translation": chosen["translation"], "rotation": chosen["rotation"]}
+    assert summary["fit_ms_degree"] == {k: [pytest.approx(chosen[k][0] * 1000), chosen[k][1]] for k in fit if k != "subject"}
+    given = capture.Chain(raw, sim / "kinect.json", sim / "sync.json", smooth_candidates=cands)
+    given.use_fit("dog", fit)
+    t = kinect.open_recording(raw).times_s["depth"]
+    a, ok_a = chooser.body_to_knt("dog", t)
+    b, ok_b = given.body_to_knt("dog", t)
+    assert (ok_a == ok_b).all() and ok_a.any() and np.array_equal(a[ok_a], b[ok_b])
+    with pytest.raises(ValueError, match=r"dog's fit .*'rotation': \(0.1, 3\).* is not one of"):
+        given.use_fit("dog", {"translation": fit["translation"], "rotation": (0.1, 3)})
+    # packaging refuses a table made with other candidates before it reads anything else
+    with pytest.raises(ValueError, match=rf"{re.escape(str(out))}: made with another Vicon fit .*rerun the ground truth"):
+        package_sequence(raw, sim / "kinect.json", sim / "sync.json", "none.json", "none.json", out, "none.ply",
+                         tmp_path / "s.zarr", tmp_path / "m.npz", tmp_path / "m.png", smooth_candidates_ms=[[30, 2]])
+    assert not any(tmp_path.glob("s.zarr*")) and not (tmp_path / "m.npz").exists()
+    table = pq.read_table(out)
+    meta = dict(table.schema.metadata)
+    for bad in (b"{", b'{"subject": "dog", "translation": [0.02, 2]}', b'{"subject": "dog", "translation": [-1, 2], '
+                b'"rotation": [0.02, 2]}'):
+        pq.write_table(table.replace_schema_metadata({**meta, FIT_KEY: bad}), tmp_path / "bad.parquet")
+        with pytest.raises(ValueError, match=rf"{re.escape(str(tmp_path / 'bad.parquet'))}: metadata 'sixdof:vicon_fit'"):
+            read_fit(tmp_path / "bad.parquet")
+    pq.write_table(table.replace_schema_metadata({k: v for k, v in meta.items() if k != FIT_KEY}), tmp_path / "old.parquet")
+    assert read_fit(tmp_path / "old.parquet") is None
 
 
 def test_vicon_log_counts_the_reconstructed_markers_per_frame(tmp_path):

@@ -259,9 +259,26 @@ def test_the_resolution_study_scores_held_out_pairs_and_captured_steps(tiny_run,
     rows = res["captured"]["specific_lego"]
     assert [r["sequence"] for r in rows] == ["occlusion_0"] and rows[0]["frames"] > 0
     assert 0 <= rows[0]["rotation_helps"] <= 1 and -1 <= rows[0]["cos"] <= 1
+    assert all(rows[0][k] >= 0 for k in ("bias_mm", "spread_mm", "bias_deg", "spread_deg"))
     proc = subprocess.run([sys.executable, str(root / "scripts/study_resolution.py"), "--run", str(tiny_run), "--store", store,
                            "--models", "specific_lego", "--lag", "0"], capture_output=True, text=True)
     assert proc.returncode == 2 and "--lag must be at least 1" in proc.stderr
+
+
+def test_the_resolution_study_tells_a_bias_from_a_jitter():
+    """study_resolution's bias and spread of the step errors: known answers (a constant error is
+    all bias; errors of opposite signs are all spread), translation and rotation apart."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "scripts/study_resolution.py"
+    spec = importlib.util.spec_from_file_location("study_resolution", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    err = np.array([[3.0, 4.0, 0.0, 1.0, 0.0, 0.0], [3.0, 4.0, 0.0, -1.0, 0.0, 0.0]])
+    out = mod.bias_and_spread(err)
+    assert np.isclose(out["bias_mm"], 5.0) and np.isclose(out["spread_mm"], 0.0)
+    assert np.isclose(out["bias_deg"], 0.0) and np.isclose(out["spread_deg"], 1.0)
+    assert np.isnan(mod.bias_and_spread(np.zeros((0, 6)))["bias_mm"])
 
 
 def test_real_raw_logs_replace_the_simulator(workdir, tmp_path):

@@ -243,7 +243,7 @@ class Chain:
         the raw samples. ``smooth_candidates`` ((half-window s, degree), ...; None or empty: the
         fixed fit above): the fit is instead chosen per body by cross-validation on its own
         Vicon samples over the Kinect recording's span, apart for the translation and the
-        rotation (:meth:`smoothing`)."""
+        rotation (:meth:`smoothing`; a fit chosen before can be given, :meth:`use_fit`)."""
         self.smooth_s, self.smooth_order = float(smooth_s), int(smooth_order)
         self.smooth_candidates = [(float(h), int(o)) for h, o in (smooth_candidates or [])]
         self._chosen: dict = {}
@@ -268,6 +268,18 @@ class Chain:
                 self.log.times_s, self.log.segment(subject), self.smooth_candidates,
                 self.log.reconstructed_markers(subject.split(":")[0]), (float(t.min()), float(t.max())))
         return self._chosen[subject]
+
+    def use_fit(self, subject: str, fit: dict) -> None:
+        """Take ``fit`` (``{"translation": (s, degree), "rotation": (s, degree)}``, chosen before:
+        the ground truth's, :func:`sixdof.ground_truth.read_fit`) as ``subject``'s
+        :meth:`smoothing` instead of choosing it again. Each part must be one of the candidates
+        (the fixed fit where there are none), else a ``ValueError`` saying which."""
+        allowed = self.smooth_candidates or [(self.smooth_s, self.smooth_order)]
+        chosen = {k: (float(fit[k][0]), int(fit[k][1])) for k in ("translation", "rotation")}
+        off = {k: v for k, v in chosen.items() if v not in allowed}
+        if off:
+            raise ValueError(f"{subject}'s fit {off} (half-window s, degree) is not one of {allowed}")
+        self._chosen[subject] = chosen
 
     def body_to_knt(self, subject: str, t_kinect_s, max_gap_s=None):
         """``T_body_to_knt`` at Kinect times, with validity (both bodies tracked around t)."""

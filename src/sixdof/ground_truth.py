@@ -7,7 +7,10 @@ with the Vicon segments interpolated (SLERP + linear) at the synchronised time
 (a gap longer than ``max_gap_s``) is flagged invalid, never invented.
 
 Table layout (one row per colour frame): ``frame``, ``t_kinect_s``, ``valid`` and ``T00 .. T33``
-(row-major ``T_obj_to_knt``, metres, OpenCV camera frame).
+(row-major ``T_obj_to_knt``, metres, OpenCV camera frame). The table's file metadata (key
+:data:`FIT_KEY`) holds the local fit of the object's Vicon trajectory that made it
+(:func:`read_fit`), so that the packaging takes the poses at the depth frames from the same fit
+without choosing it again.
 """
 from __future__ import annotations
 
@@ -17,6 +20,7 @@ import pandas as pd
 from . import atomic, kinect
 
 POSE_COLUMNS = [f"T{i}{j}" for i in range(4) for j in range(4)]
+FIT_KEY = b"sixdof:vicon_fit"
 
 
 def poses_table(t_kinect_s, poses, valid) -> pd.DataFrame:
@@ -37,6 +41,51 @@ def read_poses(path):
             df["valid"].to_numpy(bool))
 
 
+def write_table(df: pd.DataFrame, path, fit: dict | None = None) -> None:
+    """Write a pose table (:func:`poses_table`) to ``path`` (Parquet, atomically); ``fit``: the
+    local fit of one Vicon subject that made it, ``{"subject": name, "translation": (half-window
+    s, degree), "rotation": (half-window s, degree)}``, kept in the file's metadata
+    (:func:`read_fit`; floats written by ``repr``, so read back to the bit)."""
+    import json
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    if fit is not None:
+        value = {"subject": str(fit["subject"]),
+                 **{k: [float(fit[k][0]), int(fit[k][1])] for k in ("translation", "rotation")}}
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}), FIT_KEY: json.dumps(value).encode()})
+    with atomic.atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
+
+
+def read_fit(path) -> dict | None:
+    """The Vicon fit kept in a ground-truth table's metadata by :func:`write_table`:
+    ``{"subject": name, "translation": (s, degree), "rotation": (s, degree)}``; None where the
+    table holds none (a table written elsewhere). A value that is not such a fit is a
+    ``ValueError`` naming the file."""
+    import json
+
+    import pyarrow.parquet as pq
+
+    raw = (pq.read_schema(path).metadata or {}).get(FIT_KEY)
+    if raw is None:
+        return None
+    try:
+        d = json.loads(raw)
+        fit = {"subject": str(d["subject"])}
+        for k in ("translation", "rotation"):
+            h, o = d[k]
+            if not (isinstance(h, (int, float)) and np.isfinite(h) and h >= 0 and isinstance(o, int) and o >= 0):
+                raise ValueError(f"{k}: {d[k]!r}")
+            fit[k] = (float(h), int(o))
+    except (ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"{path}: metadata {FIT_KEY.decode()!r} is not a Vicon fit "
+                         f"({{subject, translation: [s, degree], rotation: [s, degree]}}): {e}") from None
+    return fit
+
+
 def smoothing_candidates_s(candidates_ms) -> list:
     """``[(half-window s, degree), ...]`` of ``calibration.gt_smooth_candidates`` (``[[ms,
     degree], ...]``), for :class:`sixdof.capture.Chain`."""
@@ -52,7 +101,8 @@ def ground_truth(session_dir, kinect_json, sync_json, objcal_json, out_path, max
     (:func:`sixdof.vicon.segment_at`); ``smooth_candidates_ms`` (``[[ms, degree], ...]``, None or
     empty: that fixed fit): the fit chosen among these by cross-validation on the object's Vicon
     samples, apart for translation and rotation (:meth:`sixdof.capture.Chain.smoothing`). The
-    summary returned gives the fit used (half-window ms, degree)."""
+    table keeps the fit used (:func:`read_fit`); so does the summary returned (half-window ms,
+    degree)."""
     from .capture import Chain
     from .formats import read_json
     from .geometry import ms_to_s, s_to_ms
@@ -65,10 +115,8 @@ def ground_truth(session_dir, kinect_json, sync_json, objcal_json, out_path, max
     T_objm_knt, valid = ch.body_to_knt(obj, t, max_gap_s=max_gap_frames / ch.log.rate_hz)
     poses = np.full((len(t), 4, 4), np.nan)
     poses[valid] = T_objm_knt[valid] @ T_obj_to_objm
-    df = poses_table(t, poses, valid)
-    with atomic.atomic_path(out_path) as tmp:
-        df.to_parquet(tmp, index=False)
     fit = ch.smoothing(obj)
+    write_table(poses_table(t, poses, valid), out_path, {"subject": obj, **fit})
     return {"frames": int(len(t)), "valid": int(valid.sum()),
             "fit_ms_degree": {k: [round(float(s_to_ms(fit[k][0])), 3), int(fit[k][1])] for k in ("translation", "rotation")}}
 

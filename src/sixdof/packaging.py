@@ -19,7 +19,7 @@ from .calibration import apply_depth_correction
 from .camera import PinholeToDistorted, depth_m_to_mm, depth_mm_to_m, register_depth
 from .formats import read_json
 from .geometry import inverse, m_to_mm, mm_to_m, ms_to_s
-from .ground_truth import read_poses, smoothing_candidates_s
+from .ground_truth import read_fit, read_poses, smoothing_candidates_s
 from .images import colourise_depth, write_png
 from .markers import FINE_SCALE, footprint_steps, inpaint_telea, marker_windows, remove_markers, swept_by_motion, visible_markers
 from .sequences import SequenceWriter, open_sequence
@@ -36,7 +36,9 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     ``footprint_px``: reach of the footprint test (:func:`sixdof.markers.footprint_steps`, on a
     render :data:`sixdof.markers.FINE_SCALE` times finer over the markers' windows; 0 turns it off).
     ``smooth_ms``, ``smooth_order``, ``smooth_candidates_ms``: the ground truth's Vicon smoothing
-    (:func:`sixdof.ground_truth.ground_truth`), for the poses at the depth frames."""
+    (:func:`sixdof.ground_truth.ground_truth`), for the poses at the depth frames: the fit that
+    ``gt_table`` keeps (:func:`sixdof.ground_truth.read_fit`), which must be one of these, else
+    (a table that keeps none) chosen again as the ground truth chose it."""
     from .capture import Chain
     from .meshes import load_mesh
     from .render import get_renderer
@@ -48,6 +50,16 @@ def package_sequence(raw_dir, kinect_json, sync_json, depth_json, objcal_json, g
     chain = Chain(raw_dir, kinect_json, sync_json, smooth_s=ms_to_s(smooth_ms), smooth_order=smooth_order,
                   smooth_candidates=smoothing_candidates_s(smooth_candidates_ms))
     obj, seq = chain.info["object"], chain.info["sequence"]
+    fit = read_fit(gt_table)
+    if fit is not None:
+        if fit["subject"] != obj:
+            raise ValueError(f"{gt_table}: its Vicon fit is of subject {fit['subject']!r}, not of {raw_dir}'s "
+                             f"object {obj!r}")
+        try:
+            chain.use_fit(obj, fit)
+        except ValueError as e:
+            raise ValueError(f"{gt_table}: made with another Vicon fit than the configuration's "
+                             f"(calibration.gt_smooth_*; rerun the ground truth): {e}") from None
     correction = read_json(depth_json)
     T_obj_to_objm = np.array(read_json(objcal_json)["T_obj_to_objm"])
     _, t_color, poses, valid = read_poses(gt_table)

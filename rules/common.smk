@@ -1,14 +1,13 @@
 # Config validation, the objects sheet and input functions shared by every stage.
-import json
 
 from snakemake.utils import validate
 
 from sixdof.formats import SCHEMA_DIR
 from sixdof.objects import read_objects_sheet, select_objects
 from sixdof.hashing import config_hash, derive_seed
-from sixdof.plan import (DATASET_PATTERN, HAND_BANK, MODEL_PATTERN, calibration_sessions, dataset_name, dataset_spec, datasets_of,
+from sixdof.plan import (DATASET_PATTERN, HAND_BANK, MODEL_PATTERN, calibration_sessions, closed_loop_dataset, dataset_name, dataset_spec, datasets_of,
                          depth_check_settings, forest_dataset, forest_dir, forest_settings, model_dir, model_plan, parse_dataset_name, release_sequences,
-                         object_session_suffixes, saved_model_setting, session_names, tracker_plan, tracker_settings,
+                         object_session_suffixes, session_names, tracker_plan, tracker_settings,
                          trained_models)
 
 
@@ -210,17 +209,9 @@ CLOSED_LOOPS = sorted({f"results/closed_loop/{e['models'][o]}/{o}.json" for e in
 
 
 def looped_store(wildcards):
-    """The pair store of the object with the model's sampler, Dt and Dr (rule closed_loop). For a
-    model the run uses as it is (the pretrained generic), those it was trained on, read from its
-    model.json, not the run's synth setting."""
-    m = MODEL_PLAN[wildcards.model]
-    if m.get("use"):
-        with open(Path(m["use"]) / "model.json") as f:
-            sampler, dt_mm, dr_deg = saved_model_setting(json.load(f))
-    else:
-        d = parse_dataset_name(m["datasets"][0])
-        sampler, dt_mm, dr_deg = d["sampler"], d["dt_mm"], d["dr_deg"]
-    return f"results/synth/{dataset_name(wildcards.object, sampler, dt_mm, dr_deg)}.zarr"
+    """The pair store of the object with the model's sampler, Dt and Dr (rule closed_loop;
+    sixdof.plan.closed_loop_dataset)."""
+    return f"results/synth/{closed_loop_dataset(MODEL_PLAN[wildcards.model], wildcards.object)}.zarr"
 
 
 def looped_depth_check(wildcards):

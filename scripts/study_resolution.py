@@ -101,7 +101,7 @@ def captured(model_dir: Path, run: Path, obj: str, sequences, threads: int, lag:
     from snakemake.utils import validate
 
     from sixdof.formats import read_json
-    from sixdof.geometry import pose_change_between
+    from sixdof.geometry import m_to_mm, pose_change_between
     from sixdof.metrics import pose_errors
     from sixdof.objects import read_objects_sheet
     from sixdof.protocols import sequence_frames
@@ -138,7 +138,7 @@ def captured(model_dir: Path, run: Path, obj: str, sequences, threads: int, lag:
             rot_helps.append(step_deg < stay_deg)
             t_helps.append(step_mm < stay_mm)
             e_t, e_r = pose_change_between(gt[i], new)
-            err.append(np.r_[e_t * 1000.0, np.rad2deg(e_r)])
+            err.append(np.r_[m_to_mm(e_t), np.rad2deg(e_r)])
         rows.append({"sequence": name, "frames": len(turn), "turn_deg": float(np.median(turn)),
                      "true_turn_deg": float(np.median(true_turn)), "cos": float(np.median(cos)),
                      "rotation_helps": float(np.mean(rot_helps)), "translation_helps": float(np.mean(t_helps)),

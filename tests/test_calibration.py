@@ -156,7 +156,7 @@ def test_sync_recovers_a_known_offset(rng):
     robust = find_offset(t_k, shaky, log, T_pat, pattern, intr, search_s=0.3)
     assert sorted(robust["rejected_frames"]) == sorted(bad.tolist())
     assert abs(robust["delta_s"] - delta) < 1e-4 and robust["rmse_px"] < 0.3 < plain["rmse_px"]
-    keep, posed = consistent_board_frames(robust["delta_s"], t_k, shaky, log, T_pat, pattern, intr)
+    keep, posed, _ = consistent_board_frames(robust["delta_s"], t_k, shaky, log, T_pat, pattern, intr)
     assert posed.all() and np.flatnonzero(~keep).tolist() == sorted(bad.tolist())
     _, T_all = reprojection_at(robust["delta_s"], t_k, shaky, log, T_pat, pattern, intr)[:2]
     _, T_kept = reprojection_at(robust["delta_s"], t_k, shaky, log, T_pat, pattern, intr, keep)[:2]

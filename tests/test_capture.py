@@ -10,7 +10,7 @@ import pytest
 from conftest import simulator_config
 from sixdof import capture, kinect, meshes, simulate
 from sixdof.calibration import CalibrationError
-from sixdof.geometry import inverse
+from sixdof.geometry import inverse, s_to_ms
 from sixdof.ground_truth import ground_truth, read_poses
 from sixdof.metrics import pose_errors
 
@@ -217,7 +217,7 @@ def test_the_ground_truth_keeps_its_fit_and_packaging_takes_it(sim, tmp_path):
     chosen = chooser.smoothing("dog")
     fit = read_fit(out)
     assert fit == {"subject": "dog", "translation": chosen["translation"], "rotation": chosen["rotation"]}
-    assert summary["fit_ms_degree"] == {k: [pytest.approx(chosen[k][0] * 1000), chosen[k][1]] for k in fit if k != "subject"}
+    assert summary["fit_ms_degree"] == {k: [pytest.approx(float(s_to_ms(chosen[k][0]))), chosen[k][1]] for k in fit if k != "subject"}
     given = capture.Chain(raw, sim / "kinect.json", sim / "sync.json", smooth_candidates=cands)
     given.use_fit("dog", fit)
     t = kinect.open_recording(raw).times_s["depth"]

@@ -6,7 +6,7 @@ import pytest
 import torch
 from safetensors.torch import load_file
 
-from sixdof.plan import HAND_BANK, dataset_name, model_plan, parse_dataset_name
+from sixdof.plan import HAND_BANK, closed_loop_dataset, dataset_name, model_plan, parse_dataset_name
 from sixdof.synth import PairSpec, synthesize
 from sixdof.training import OUTPUTS, PairData, _evaluate, learning_rate, load_model, output_correlations, train_model
 
@@ -286,3 +286,14 @@ def test_model_plan_and_what_a_new_object_changes():
     assert changed == ["generic", "loo_a", "loo_b", "multi"]
     with pytest.raises(ValueError, match="sweep.objects"):
         model_plan({**MODELS, "sweep": {"objects": ["q"], "dt_mm": [10], "dr_deg": [15]}}, SYNTH, TRAIN, ["a"], [])
+
+
+def test_a_closed_loop_scores_a_used_model_on_the_pairs_it_was_trained_on(tmp_path):
+    """closed_loop_dataset: a trained model's first dataset setting, for the object looped on; a
+    model used as it is (the pretrained generic) takes its sampler, Dt and Dr from its model.json,
+    whatever the run's own synth setting is."""
+    trained = {"datasets": [dataset_name("dog", "paper", 30, 15)]}
+    assert closed_loop_dataset(trained, "lego") == dataset_name("lego", "paper", 30, 15)
+    (tmp_path / "model.json").write_text(json.dumps({"sampler": "paper", "dt_m": 0.03, "dr_deg": 20.0}))
+    used = {"use": str(tmp_path), "datasets": [dataset_name("dog", "paper", 30, 15)]}
+    assert closed_loop_dataset(used, "lego") == dataset_name("lego", "paper", 30, 20)

@@ -217,12 +217,11 @@ def kinect_calibration(corners_npz, pivot_json, sync_json, session_dir, out_json
     Levenberg-Marquardt, leaving out the frames whose corners disagree with the joint PnP over
     all of them (:func:`sixdof.sync.consistent_board_frames`); reports the reprojection RMSE and
     the frames left out."""
-    from .sync import consistent_board_frames, corners_in_kntm
+    from .sync import consistent_board_frames
 
     t_k, px, vl, T_pat, grid, calib = _board_inputs(corners_npz, pivot_json, session_dir)
     delta = _load_json(sync_json)["delta_s"]
-    keep, posed = consistent_board_frames(delta, t_k, px, vl, T_pat, grid, calib.color)
-    X, _ = corners_in_kntm(vl, t_k + delta, T_pat, grid)
+    keep, posed, X = consistent_board_frames(delta, t_k, px, vl, T_pat, grid, calib.color)
     T, rmse, res = solve_pnp(X[keep].reshape(-1, 3), px[keep].reshape(-1, 2), calib.color.K, calib.color.dist)
     out = {"T_kntm_to_knt": T.tolist(), "reprojection_rmse_px": rmse,
            "reprojection_p95_px": float(np.percentile(res, 95)), "n_frames": int(keep.sum()),

@@ -83,6 +83,21 @@ def saved_model_setting(model_json: dict) -> tuple:
     return str(model_json["sampler"]), int(round(float(m_to_mm(model_json["dt_m"])))), int(round(float(model_json["dr_deg"])))
 
 
+def closed_loop_dataset(entry: dict, object_id: str) -> str:
+    """The pair store (dataset name) a model's closed loop scores it on for ``object_id``: the
+    object's store with the model's sampler, Dt and Dr. For a model the run uses as it is
+    (``use``: the pretrained generic), those it was trained on, read from its ``model.json``
+    (:func:`saved_model_setting`), not the run's ``synth`` setting."""
+    if entry.get("use"):
+        from .formats import read_json  # only when a model is used as it is
+
+        sampler, dt_mm, dr_deg = saved_model_setting(read_json(Path(entry["use"]) / "model.json"))
+    else:
+        d = parse_dataset_name(entry["datasets"][0])
+        sampler, dt_mm, dr_deg = d["sampler"], d["dt_mm"], d["dr_deg"]
+    return dataset_name(object_id, sampler, dt_mm, dr_deg)
+
+
 def dataset_spec(name: str, synth_cfg: dict) -> dict:
     """The :class:`sixdof.synth.PairSpec` fields of one pair store: its name fixes the sampler,
     Dt (mm in the name, metres here) and Dr; the ``synth`` config section the rest."""

@@ -42,16 +42,17 @@ def reprojection_at(delta_s, t_kinect_s, corners_px, log, T_pattern_to_brd, corn
 
 def consistent_board_frames(delta_s, t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, intr,
                             k_mad: float = 5.0):
-    """``(keep, posed)``, (F,) bool each: the board frames with Vicon poses at offset ``delta_s``
-    (``posed``), and those of them whose corners agree with the joint PnP over them all
-    (:func:`sixdof.calibration.consistent_frames`)."""
+    """``(keep, posed, X)``: (F,) bool each, the board frames with Vicon poses at offset
+    ``delta_s`` (``posed``) and those of them whose corners agree with the joint PnP over them all
+    (:func:`sixdof.calibration.consistent_frames`); and the corners in the Kinect-marker frame at
+    that offset (:func:`corners_in_kntm`), for a PnP over the frames kept."""
     X, ok = corners_in_kntm(log, t_kinect_s + delta_s, T_pattern_to_brd, corners_pattern)
     if ok.sum() < 3:
         raise CalibrationError(f"only {ok.sum()} board frames have Vicon poses at offset {delta_s:.4f} s")
     _, _, res = solve_pnp(X[ok].reshape(-1, 3), corners_px[ok].reshape(-1, 2), intr.K, intr.dist)
     out = np.zeros(len(ok), bool)
     out[np.nonzero(ok)[0]] = consistent_frames(res.reshape(int(ok.sum()), -1), k_mad)
-    return out, ok
+    return out, ok, X
 
 
 def find_offset(t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, intr,
@@ -65,7 +66,7 @@ def find_offset(t_kinect_s, corners_px, log, T_pattern_to_brd, corners_pattern, 
                          coarse_step_s, tol_s, None)
     res["rejected_frames"] = []
     if robust:
-        keep, posed = consistent_board_frames(res["delta_s"], t_kinect_s, corners_px, log, T_pattern_to_brd,
+        keep, posed, _ = consistent_board_frames(res["delta_s"], t_kinect_s, corners_px, log, T_pattern_to_brd,
                                               corners_pattern, intr)
         rejected = np.nonzero(posed & ~keep)[0]
         if len(rejected):  # the frames without Vicon poses here may have them at another offset
